@@ -1,0 +1,602 @@
+"""The parameter file: the robot's DH table and inertial table, loaded into SI dataclasses.
+
+The file is TOML, read with the standard library's :mod:`tomllib`. It holds its values
+in the units its ``[units]`` table names (the report's mm, rad, kg, kg mm^2 for the
+SCARA); :func:`load_params` converts everything to SI (m, rad, kg, kg m^2) and checks
+every field, raising :class:`~scara.errors.ParameterError` with the field's name when
+something is wrong. The packaged file ``scara/data/scara.toml`` is the default robot.
+
+The schema (see the packaged file for a commented example):
+
+- ``[robot]``: ``name``, ``convention`` (``"modified"`` or ``"standard"`` DH),
+  ``base_link``, ``tool_frame``; optional ``title``, ``source``.
+- ``[units]``: ``length``, ``angle``, ``mass``, ``inertia``.
+- ``[gravity]``: optional ``vector`` [m/s^2], default (0, 0, -9.81).
+- ``[[joint]]``: one DH row a joint: ``name``, ``type`` (revolute, prismatic, fixed),
+  ``child``, ``alpha``, ``a``, ``theta``, ``d``; for moving joints ``limits``
+  (optional for revolute joints, default [-pi, pi]), ``effort``, ``velocity`` (SI).
+- ``[[link]]``: optional; if present, one entry for every link (base first):
+  ``name``, ``mass``, ``com``, ``inertia`` (3 or 6 numbers), optional ``colour``,
+  ``rgba``, ``visual`` (one primitive replacing the generated shape).
+- ``[visual]``: optional sizes of the generated shapes.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from scara.errors import ParameterError
+
+Convention = Literal["modified", "standard"]
+JointType = Literal["revolute", "prismatic", "fixed"]
+
+#: Conversion to SI: value_si = value * num / den (division keeps 225 mm -> 0.225 m exact).
+_LENGTH_UNITS: dict[str, tuple[float, float]] = {"m": (1.0, 1.0), "cm": (1.0, 100.0),
+                                                 "mm": (1.0, 1000.0)}
+_ANGLE_UNITS: dict[str, tuple[float, float]] = {"rad": (1.0, 1.0), "deg": (math.pi, 180.0)}
+_MASS_UNITS: dict[str, tuple[float, float]] = {"kg": (1.0, 1.0), "g": (1.0, 1000.0)}
+_INERTIA_UNITS: dict[str, tuple[float, float]] = {
+    "kg m^2": (1.0, 1.0),
+    "kg cm^2": (1.0, 1e4),
+    "kg mm^2": (1.0, 1e6),
+    "g cm^2": (1.0, 1e7),
+    "g mm^2": (1.0, 1e9),
+}
+
+#: Relative slack allowed in the triangle inequality of principal moments: the report's
+#: links 1, 2 and 4 sit exactly on it (Ixx + Iyy = Izz, flat bodies).
+TRIANGLE_RTOL = 1e-9
+
+_PI = math.pi
+DEFAULT_REVOLUTE_LIMITS = (-_PI, _PI)  # [rad] SPEC choice 4
+
+
+@dataclass(frozen=True)
+class JointParams:
+    """One row of the DH table, in SI.
+
+    For the modified convention (Craig) ``alpha`` and ``a`` are alpha_{i-1} and a_{i-1};
+    for the standard convention they are alpha_i and a_i. ``theta`` [rad] and ``d`` [m]
+    are the constant parts: a revolute joint's angle is ``theta + q``, a prismatic
+    joint's offset ``d + q``.
+
+    Attributes:
+        name: Joint name, e.g. ``joint1``.
+        type: ``"revolute"``, ``"prismatic"`` or ``"fixed"``.
+        child: Name of the link this joint moves.
+        alpha: Link twist [rad].
+        a: Link length [m].
+        theta: Joint angle, or its constant offset for a revolute joint [rad].
+        d: Joint offset, or its constant offset for a prismatic joint [m].
+        lower: Lower limit of q [rad or m] (0 for a fixed joint).
+        upper: Upper limit of q [rad or m] (0 for a fixed joint).
+        effort: Effort limit [N m or N], a placeholder where the source gives none.
+        velocity: Velocity limit [rad/s or m/s], likewise.
+    """
+
+    name: str
+    type: JointType
+    child: str
+    alpha: float
+    a: float
+    theta: float
+    d: float
+    lower: float = 0.0
+    upper: float = 0.0
+    effort: float = 0.0
+    velocity: float = 0.0
+
+    @property
+    def moving(self) -> bool:
+        """True for revolute and prismatic joints (those that have a q)."""
+        return self.type != "fixed"
+
+    @property
+    def unit(self) -> str:
+        """SI unit of this joint's q: ``"rad"`` or ``"m"``."""
+        return "m" if self.type == "prismatic" else "rad"
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass properties of one link, in SI.
+
+    Attributes:
+        mass: Mass [kg].
+        com: Centre of mass in the link frame (x, y, z) [m].
+        inertia: (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) about the centre of mass, link-frame
+            axes [kg m^2].
+    """
+
+    mass: float
+    com: tuple[float, float, float]
+    inertia: tuple[float, float, float, float, float, float]
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """(3, 3) rotational inertia about the centre of mass, link axes [kg m^2]."""
+        ixx, iyy, izz, ixy, ixz, iyz = self.inertia
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+@dataclass(frozen=True)
+class VisualShape:
+    """One visual primitive in a link frame.
+
+    Attributes:
+        type: ``"box"`` or ``"cylinder"`` (cylinders run along their local z).
+        size: Box edge lengths (x, y, z) [m], or (radius, length, 0) for a cylinder [m].
+        xyz: Centre of the shape in the link frame [m].
+        rpy: Orientation of the shape in the link frame (roll, pitch, yaw) [rad].
+    """
+
+    type: Literal["box", "cylinder"]
+    size: tuple[float, float, float]
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """One entry of the inertial table.
+
+    Attributes:
+        name: Link name.
+        inertial: Mass properties, or None when the file has no inertial table.
+        colour: Colour name (the report's Figure 1), e.g. ``"purple"``.
+        rgba: Colour for the viewer, each channel in [0, 1].
+        visual: Explicit visual primitive, or None for the generated shape.
+    """
+
+    name: str
+    inertial: Inertial | None
+    colour: str = "grey"
+    rgba: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+    visual: VisualShape | None = None
+
+
+@dataclass(frozen=True)
+class VisualDefaults:
+    """Sizes of the generated visual shapes [m].
+
+    Attributes:
+        bar_width: Width of the box spanning two joint axes [m].
+        bar_height: Height of that box when both joints lie in one plane [m].
+        hub_radius: Radius of the cylinder drawn around each revolute axis [m].
+    """
+
+    bar_width: float = 0.05
+    bar_height: float = 0.03
+    hub_radius: float = 0.03
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """A serial robot described by a DH table and an inertial table, in SI.
+
+    Attributes:
+        name: Robot name (the URDF's robot name).
+        title: Human-readable name.
+        convention: ``"modified"`` (Craig) or ``"standard"`` DH.
+        base_link: Name of the base link (frame {0}).
+        tool_frame: Name of the tool frame added at the last DH frame.
+        joints: The DH rows, in order.
+        links: Base link first, then the child of each joint; inertials may be None.
+        gravity: Gravity vector in base axes [m/s^2].
+        visual: Sizes of the generated shapes.
+        units: The units the file was written in (for display).
+        source: Where the numbers come from.
+        path: The file the parameters were read from.
+    """
+
+    name: str
+    title: str
+    convention: Convention
+    base_link: str
+    tool_frame: str
+    joints: tuple[JointParams, ...]
+    links: tuple[LinkParams, ...]
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    visual: VisualDefaults = field(default_factory=VisualDefaults)
+    units: dict[str, str] = field(default_factory=dict, compare=False, hash=False)
+    source: str = ""
+    path: str = "<string>"
+
+    @property
+    def moving_joints(self) -> tuple[JointParams, ...]:
+        """The joints that have a q (revolute and prismatic), in order."""
+        return tuple(j for j in self.joints if j.moving)
+
+    @property
+    def nq(self) -> int:
+        """Number of joint coordinates."""
+        return len(self.moving_joints)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """(nq,) lower joint limits [rad or m]."""
+        return np.array([j.lower for j in self.moving_joints])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """(nq,) upper joint limits [rad or m]."""
+        return np.array([j.upper for j in self.moving_joints])
+
+    @property
+    def has_inertials(self) -> bool:
+        """True when every link has mass properties."""
+        return all(link.inertial is not None for link in self.links)
+
+    def link(self, name: str) -> LinkParams:
+        """Return the link called ``name``.
+
+        Raises:
+            KeyError: No such link.
+        """
+        for link in self.links:
+            if link.name == name:
+                return link
+        raise KeyError(name)
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def default_params_path() -> Path:
+    """Path of the packaged parameter file of the report's SCARA."""
+    return Path(str(resources.files("scara") / "data" / "scara.toml"))
+
+
+@cache
+def default_params() -> RobotParams:
+    """The report's 3RP SCARA, loaded once from the packaged parameter file."""
+    return load_params(default_params_path())
+
+
+def load_params(path: str | Path | None = None) -> RobotParams:
+    """Load and check a parameter file.
+
+    Args:
+        path: The TOML file; None for the packaged SCARA file.
+
+    Returns:
+        The robot in SI units.
+
+    Raises:
+        ParameterError: The file cannot be read, is not TOML, or a field is invalid.
+    """
+    path = default_params_path() if path is None else Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ParameterError(str(path), "", f"cannot read the file ({e.strerror or e})") from e
+    return parse_params(text, str(path))
+
+
+def parse_params(text: str, path: str = "<string>") -> RobotParams:
+    """Parse and check the text of a parameter file.
+
+    Args:
+        text: TOML text.
+        path: Name used in error messages.
+
+    Returns:
+        The robot in SI units.
+
+    Raises:
+        ParameterError: The text is not TOML or a field is invalid.
+    """
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(path, "", f"not valid TOML ({e})") from e
+    return _Reader(path).robot(doc)
+
+
+class _Reader:
+    """Reads one parameter document, naming the file and field in every error."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def fail(self, where: str, reason: str) -> ParameterError:
+        return ParameterError(self.path, where, reason)
+
+    # -- generic field access
+
+    def table(self, doc: dict[str, Any], key: str, where: str, required: bool = True
+              ) -> dict[str, Any]:
+        if key not in doc:
+            if required:
+                raise self.fail(_join(where, key), "missing table")
+            return {}
+        value = doc[key]
+        if not isinstance(value, dict):
+            raise self.fail(_join(where, key), "must be a table")
+        return value
+
+    def check_keys(self, doc: dict[str, Any], where: str, allowed: set[str]) -> None:
+        unknown = sorted(set(doc) - allowed)
+        if unknown:
+            raise self.fail(_join(where, unknown[0]),
+                            f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    def string(self, doc: dict[str, Any], key: str, where: str, default: str | None = None
+               ) -> str:
+        if key not in doc:
+            if default is None:
+                raise self.fail(_join(where, key), "missing key")
+            return default
+        value = doc[key]
+        if not isinstance(value, str) or not value.strip():
+            raise self.fail(_join(where, key), f"must be a non-empty string, got {value!r}")
+        return value
+
+    def number(self, doc: dict[str, Any], key: str, where: str,
+               default: float | None = None) -> float:
+        if key not in doc:
+            if default is None:
+                raise self.fail(_join(where, key), "missing key")
+            return default
+        return self._as_number(doc[key], _join(where, key))
+
+    def _as_number(self, value: Any, where: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(where, f"must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise self.fail(where, f"must be finite, got {value!r}")
+        return float(value)
+
+    def vector(self, doc: dict[str, Any], key: str, where: str, sizes: tuple[int, ...],
+               default: tuple[float, ...] | None = None) -> tuple[float, ...]:
+        if key not in doc:
+            if default is None:
+                raise self.fail(_join(where, key), "missing key")
+            return default
+        value = doc[key]
+        name = _join(where, key)
+        if not isinstance(value, list) or len(value) not in sizes:
+            counts = " or ".join(str(s) for s in sizes)
+            raise self.fail(name, f"must be a list of {counts} numbers, got {value!r}")
+        return tuple(self._as_number(v, f"{name}[{i}]") for i, v in enumerate(value))
+
+    def unit(self, units: dict[str, Any], kind: str, table: dict[str, tuple[float, float]]
+             ) -> tuple[float, float]:
+        name = self.string(units, kind, "units")
+        known = {_normalise_unit(k): v for k, v in table.items()}
+        if _normalise_unit(name) not in known:
+            raise self.fail(f"units.{kind}", f"unknown unit {name!r} (known: {', '.join(table)})")
+        return known[_normalise_unit(name)]
+
+    # -- the document
+
+    def robot(self, doc: dict[str, Any]) -> RobotParams:
+        self.check_keys(doc, "", {"robot", "units", "gravity", "joint", "link", "visual"})
+        robot = self.table(doc, "robot", "")
+        self.check_keys(robot, "robot", {"name", "title", "convention", "base_link",
+                                         "tool_frame", "source"})
+        name = self.string(robot, "name", "robot")
+        convention = self.string(robot, "convention", "robot")
+        if convention not in ("modified", "standard"):
+            raise self.fail("robot.convention",
+                            f"unknown DH convention {convention!r} (known: modified, standard)")
+        units = self.table(doc, "units", "")
+        self.check_keys(units, "units", {"length", "angle", "mass", "inertia"})
+        length = self.unit(units, "length", _LENGTH_UNITS)
+        angle = self.unit(units, "angle", _ANGLE_UNITS)
+        mass = self.unit(units, "mass", _MASS_UNITS)
+        inertia = self.unit(units, "inertia", _INERTIA_UNITS)
+
+        gravity_doc = self.table(doc, "gravity", "", required=False)
+        self.check_keys(gravity_doc, "gravity", {"vector"})
+        gravity = self.vector(gravity_doc, "vector", "gravity", (3,), (0.0, 0.0, -9.81))
+
+        joints = self.joints(doc, length, angle)
+        base_link = self.string(robot, "base_link", "robot")
+        chain = [base_link, *(j.child for j in joints)]
+        duplicates = sorted({n for n in chain if chain.count(n) > 1})
+        if duplicates:
+            raise self.fail("joint", f"link name {duplicates[0]!r} used twice")
+        tool_frame = self.string(robot, "tool_frame", "robot")
+        if tool_frame in chain:
+            raise self.fail("robot.tool_frame", f"{tool_frame!r} is already a link name")
+
+        links = self.links(doc, chain, length, mass, inertia)
+        visual = self.visual_defaults(doc, length)
+        return RobotParams(
+            name=name,
+            title=self.string(robot, "title", "robot", default=name),
+            convention=convention,  # type: ignore[arg-type]
+            base_link=base_link,
+            tool_frame=tool_frame,
+            joints=joints,
+            links=links,
+            gravity=gravity,  # type: ignore[arg-type]
+            visual=visual,
+            units={k: units[k] for k in ("length", "angle", "mass", "inertia")},
+            source=self.string(robot, "source", "robot", default=""),
+            path=self.path,
+        )
+
+    def joints(self, doc: dict[str, Any], length: tuple[float, float],
+               angle: tuple[float, float]) -> tuple[JointParams, ...]:
+        rows = doc.get("joint")
+        if rows is None:
+            raise self.fail("joint", "missing table array [[joint]]")
+        if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) for r in rows):
+            raise self.fail("joint", "must be a non-empty array of tables [[joint]]")
+        joints = []
+        names: set[str] = set()
+        for i, row in enumerate(rows):
+            where = f"joint[{i}]"
+            name = self.string(row, "name", where)
+            if name in names:
+                raise self.fail(f"{where}.name", f"joint name {name!r} used twice")
+            names.add(name)
+            where = f"joint[{i}] ({name})"
+            self.check_keys(row, where, {"name", "type", "child", "alpha", "a", "theta", "d",
+                                         "limits", "effort", "velocity"})
+            jtype = self.string(row, "type", where)
+            if jtype not in ("revolute", "prismatic", "fixed"):
+                raise self.fail(f"{where}.type",
+                                f"unknown joint type {jtype!r} (known: revolute, prismatic, fixed)")
+            child = self.string(row, "child", where)
+            alpha = _convert(self.number(row, "alpha", where), angle)
+            a = _convert(self.number(row, "a", where), length)
+            theta = _convert(self.number(row, "theta", where), angle)
+            d = _convert(self.number(row, "d", where), length)
+            lower = upper = effort = velocity = 0.0
+            if jtype == "fixed":
+                for key in ("limits", "effort", "velocity"):
+                    if key in row:
+                        raise self.fail(f"{where}.{key}", "a fixed joint has no limits")
+            else:
+                q_unit = length if jtype == "prismatic" else angle
+                if jtype == "revolute" and "limits" not in row:
+                    lower, upper = DEFAULT_REVOLUTE_LIMITS
+                else:
+                    lo, hi = self.vector(row, "limits", where, (2,))
+                    lower, upper = _convert(lo, q_unit), _convert(hi, q_unit)
+                    if not lower < upper:
+                        raise self.fail(f"{where}.limits",
+                                        f"lower limit {lo!r} must be below upper limit {hi!r}")
+                effort = self.number(row, "effort", where)
+                velocity = self.number(row, "velocity", where)
+                for key, value in (("effort", effort), ("velocity", velocity)):
+                    if value <= 0.0:
+                        raise self.fail(f"{where}.{key}", f"must be positive, got {value!r}")
+            joints.append(JointParams(name=name, type=jtype, child=child,  # type: ignore[arg-type]
+                                      alpha=alpha, a=a, theta=theta, d=d, lower=lower,
+                                      upper=upper, effort=effort, velocity=velocity))
+        return tuple(joints)
+
+    def links(self, doc: dict[str, Any], chain: list[str], length: tuple[float, float],
+              mass_unit: tuple[float, float], inertia_unit: tuple[float, float]
+              ) -> tuple[LinkParams, ...]:
+        rows = doc.get("link")
+        if rows is None:
+            return tuple(LinkParams(name=n, inertial=None) for n in chain)
+        if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+            raise self.fail("link", "must be an array of tables [[link]]")
+        by_name: dict[str, LinkParams] = {}
+        for i, row in enumerate(rows):
+            where = f"link[{i}]"
+            name = self.string(row, "name", where)
+            where = f"link[{i}] ({name})"
+            self.check_keys(row, where, {"name", "colour", "rgba", "mass", "com", "inertia",
+                                         "visual"})
+            if name in by_name:
+                raise self.fail(f"{where}.name", f"link {name!r} listed twice")
+            if name not in chain:
+                raise self.fail(f"{where}.name",
+                                f"no joint has link {name!r} (links: {', '.join(chain)})")
+            by_name[name] = self.link(row, name, where, length, mass_unit, inertia_unit)
+        missing = [n for n in chain if n not in by_name]
+        if missing:
+            raise self.fail("link", f"missing the entry of link {missing[0]!r}")
+        return tuple(by_name[n] for n in chain)
+
+    def link(self, row: dict[str, Any], name: str, where: str, length: tuple[float, float],
+             mass_unit: tuple[float, float], inertia_unit: tuple[float, float]) -> LinkParams:
+        mass = _convert(self.number(row, "mass", where), mass_unit)
+        if mass < 0.0:
+            raise self.fail(f"{where}.mass", f"must not be negative, got {row['mass']!r}")
+        com = tuple(_convert(v, length) for v in self.vector(row, "com", where, (3,)))
+        raw = self.vector(row, "inertia", where, (3, 6))
+        values = tuple(_convert(v, inertia_unit) for v in raw)
+        inertia = (*values, 0.0, 0.0, 0.0) if len(values) == 3 else values
+        self.check_inertia(f"{where}.inertia", mass, inertia)  # type: ignore[arg-type]
+        rgba = self.vector(row, "rgba", where, (4,), (0.6, 0.6, 0.6, 1.0))
+        if not all(0.0 <= c <= 1.0 for c in rgba):
+            raise self.fail(f"{where}.rgba", f"each channel must lie in [0, 1], got {rgba}")
+        visual = None
+        if "visual" in row:
+            visual = self.visual(row["visual"], f"{where}.visual", length)
+        return LinkParams(
+            name=name,
+            inertial=Inertial(mass=mass, com=com, inertia=inertia),  # type: ignore[arg-type]
+            colour=self.string(row, "colour", where, default="grey"),
+            rgba=rgba,  # type: ignore[arg-type]
+            visual=visual,
+        )
+
+    def check_inertia(self, where: str, mass: float,
+                      inertia: tuple[float, float, float, float, float, float]) -> None:
+        ixx, iyy, izz, ixy, ixz, iyz = inertia
+        matrix = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        if mass == 0.0 and not matrix.any():
+            return  # a massless link (a frame): nothing to check
+        if mass == 0.0:
+            raise self.fail(where, "a massless link must have zero inertia")
+        moments = np.linalg.eigvalsh(matrix)
+        if moments[0] <= 0.0:
+            raise self.fail(where, "not positive definite "
+                            f"(principal moments {_fmt_tuple(moments)} in SI)")
+        total = float(moments.sum())
+        for k in range(3):
+            if moments[k] > total - moments[k] + TRIANGLE_RTOL * total:
+                raise self.fail(where, "breaks the triangle inequality: principal moment "
+                                f"{moments[k]:.6g} > sum of the other two "
+                                f"{total - moments[k]:.6g} (kg m^2); no rigid body has it")
+
+    def visual(self, value: Any, where: str, length: tuple[float, float]) -> VisualShape:
+        if not isinstance(value, dict):
+            raise self.fail(where, "must be a table")
+        shape = self.string(value, "type", where)
+        xyz = tuple(_convert(v, length) for v in self.vector(value, "xyz", where, (3,),
+                                                              (0.0, 0.0, 0.0)))
+        rpy = self.vector(value, "rpy", where, (3,), (0.0, 0.0, 0.0))
+        if shape == "box":
+            self.check_keys(value, where, {"type", "size", "xyz", "rpy"})
+            size = tuple(_convert(v, length) for v in self.vector(value, "size", where, (3,)))
+        elif shape == "cylinder":
+            self.check_keys(value, where, {"type", "radius", "length", "xyz", "rpy"})
+            size = (_convert(self.number(value, "radius", where), length),
+                    _convert(self.number(value, "length", where), length), 0.0)
+        else:
+            raise self.fail(f"{where}.type", f"unknown shape {shape!r} (known: box, cylinder)")
+        if any(s < 0.0 for s in size) or not any(size):
+            raise self.fail(where, "sizes must be positive")
+        return VisualShape(type=shape, size=size, xyz=xyz, rpy=rpy)  # type: ignore[arg-type]
+
+    def visual_defaults(self, doc: dict[str, Any], length: tuple[float, float]
+                        ) -> VisualDefaults:
+        table = self.table(doc, "visual", "", required=False)
+        self.check_keys(table, "visual", {"bar_width", "bar_height", "hub_radius"})
+        base = VisualDefaults()
+        values = {}
+        for key in ("bar_width", "bar_height", "hub_radius"):
+            if key in table:
+                v = self.number(table, key, "visual")
+                if v <= 0.0:
+                    raise self.fail(f"visual.{key}", f"must be positive, got {v!r}")
+                values[key] = _convert(v, length)
+            else:
+                values[key] = getattr(base, key)
+        return VisualDefaults(**values)
+
+
+def _convert(value: float, unit: tuple[float, float]) -> float:
+    num, den = unit
+    return value * num / den if num != 1.0 else value / den
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+def _normalise_unit(name: str) -> str:
+    """``"kg*mm^2"``, ``"kg mm²"`` and ``"kg mm^2"`` all name one unit."""
+    return name.replace(" ", "").replace("*", "").replace("·", "").replace("²", "^2")
+
+
+def _fmt_tuple(values: Any) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in values) + ")"
