@@ -4,8 +4,9 @@
 
 - one ``<link>`` a DH link, with its ``<inertial>`` in SI (when the parameter file has
   an inertial table) and visual primitives: an explicit one from the file, or a box
-  spanning the link from its joint axis to the next one plus a hub cylinder around a
-  revolute axis, coloured as the file says (the report's Figure 1 for the SCARA);
+  spanning the link from its joint axis to the next one with hub cylinders around the
+  revolute axes at both ends, all in the slab between the two joints' planes (see
+  :func:`_visual_shapes`), coloured as the file says (the report's Figure 1);
 - one ``<joint>`` a DH row, with its limits, the axis always z of the joint frame;
 - a fixed ``tool_frame`` link at the last DH frame ({4}, ``tool0``, for the SCARA).
 
@@ -23,6 +24,10 @@ import numpy as np
 
 from scara.dh import UrdfJoint, dh_frame_offset, urdf_chain
 from scara.params import LinkParams, RobotParams, VisualShape
+
+#: Two points closer than this [m] count as one (a joint on this link's own axis, or in
+#: its frame's xy plane): far below any link dimension, far above rounding (1e-15 m).
+_SAME_POINT = 1e-9
 
 
 def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
@@ -130,10 +135,18 @@ def _visual_shapes(params: RobotParams, chain: list[UrdfJoint], index: int, link
                    ) -> list[tuple[VisualShape, np.ndarray]]:
     """Visual primitives of one link with their placements.
 
-    An explicit shape is placed in the link's DH frame; generated shapes are placed in
-    the URDF link frame: a box spanning from the frame origin to the next joint's origin
-    (its bounding box, at least ``bar_width`` wide and ``bar_height`` tall) and, for a
-    link moved by a revolute joint, a hub cylinder around the joint axis (z).
+    An explicit shape is placed in the link's DH frame. Generated shapes are placed in
+    the URDF link frame, whose z axis is the axis of the joint that moves the link, and
+    all of them fill one slab along that z: from the frame origin to the next joint's
+    origin, or ``bar_height`` up from the origin when the two lie in one plane. Two
+    consecutive links of a chain of parallel axes (the SCARA) thus stack without
+    overlapping. The shapes:
+
+    - a box spanning from the frame origin to the next joint's axis (its bounding box,
+      at least ``bar_width`` wide), when the next joint is off this link's axis;
+    - a hub cylinder (``hub_radius``) around this link's axis, when a revolute joint
+      moves the link, and one around the next joint's axis at the far end of the box;
+    - a ``bar_width`` square box on the axis, when neither of the above applies.
     """
     if link.visual is not None:
         placement = np.eye(4)
@@ -142,19 +155,30 @@ def _visual_shapes(params: RobotParams, chain: list[UrdfJoint], index: int, link
         return [(link.visual, placement)]
     sizes = params.visual
     nxt = chain[index].origin[:3, 3]  # chain[index] is the joint whose parent is this link
-    extent = np.abs(nxt)
-    box = VisualShape(
-        type="box",
-        size=(max(extent[0], sizes.bar_width), max(extent[1], sizes.bar_width),
-              max(extent[2], sizes.bar_height)),
-        xyz=(float(nxt[0]) / 2.0, float(nxt[1]) / 2.0, float(nxt[2]) / 2.0),
-    )
-    shapes = [box]
+    if abs(nxt[2]) > _SAME_POINT:
+        z_low, z_high = min(0.0, float(nxt[2])), max(0.0, float(nxt[2]))
+    else:
+        z_low, z_high = 0.0, sizes.bar_height
+    height, z_mid = z_high - z_low, (z_low + z_high) / 2.0
+    shapes = []
+    spans = math.hypot(nxt[0], nxt[1]) > _SAME_POINT
+    if spans:
+        shapes.append(VisualShape(
+            type="box",
+            size=(max(abs(float(nxt[0])), sizes.bar_width),
+                  max(abs(float(nxt[1])), sizes.bar_width), height),
+            xyz=(float(nxt[0]) / 2.0, float(nxt[1]) / 2.0, z_mid),
+        ))
     moved_by = params.joints[index - 1] if index > 0 else None
     if moved_by is not None and moved_by.type == "revolute":
-        length = max(extent[2], sizes.bar_height)
-        shapes.append(VisualShape(type="cylinder", size=(sizes.hub_radius, length, 0.0),
-                                  xyz=(0.0, 0.0, nxt[2] / 2.0)))
+        shapes.append(VisualShape(type="cylinder", size=(sizes.hub_radius, height, 0.0),
+                                  xyz=(0.0, 0.0, z_mid)))
+    if spans and chain[index].type == "revolute":
+        shapes.append(VisualShape(type="cylinder", size=(sizes.hub_radius, height, 0.0),
+                                  xyz=(float(nxt[0]), float(nxt[1]), z_mid)))
+    if not shapes:
+        shapes.append(VisualShape(type="box", size=(sizes.bar_width, sizes.bar_width, height),
+                                  xyz=(0.0, 0.0, z_mid)))
     placed = []
     for shape in shapes:
         placement = np.eye(4)

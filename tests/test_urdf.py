@@ -90,6 +90,50 @@ def test_visuals_are_sized_and_coloured_from_the_tables(params, yourdf):
             np.testing.assert_allclose(material.color.rgba, link.rgba)
 
 
+def _visual_extents(yourdf, link_name):
+    """(kind, centre (3,) in the base frame at q = 0, z half-height) of each visual [m]."""
+    T_link = yourdf.get_transform(link_name)
+    out = []
+    for visual in yourdf.link_map[link_name].visuals:
+        centre = (T_link @ visual.origin)[:3, 3]
+        if visual.geometry.box is not None:
+            out.append(("box", centre, visual.geometry.box.size[2] / 2))
+        else:
+            out.append(("cylinder", centre, visual.geometry.cylinder.length / 2))
+    return out
+
+
+def test_generated_link_shapes_stack_without_overlap(params, yourdf):
+    """Each generated link fills the slab between its joint plane and the next joint's,
+    as the DH table's d column gives it (computed here, not by the generator), so two
+    neighbours never overlap: link 1 from z = 0 to d2 (41 mm), link 2 from d2 to d2 + d3
+    (58 mm), link 3 (on the joint-3 axis, the next joint on it) bar_height up from there."""
+    d = [j.d for j in params.joints]
+    h = d[0] + d[1] + d[2]
+    expected = {"link1": (d[0], d[0] + d[1]), "link2": (d[0] + d[1], h),
+                "link3": (h, h + params.visual.bar_height)}
+    for name, (low, high) in expected.items():
+        for kind, centre, half in _visual_extents(yourdf, name):
+            assert (kind, centre[2] - half) == (kind, pytest.approx(low, abs=1e-15))
+            assert (kind, centre[2] + half) == (kind, pytest.approx(high, abs=1e-15))
+    slabs = sorted(expected.values())
+    for (_, top), (bottom, _) in zip(slabs, slabs[1:], strict=False):
+        assert top <= bottom + 1e-15
+
+
+def test_generated_hubs_sit_on_the_joint_axes(params, yourdf):
+    """A hub cylinder around every revolute axis a link touches, and link 3 a cylinder
+    (coaxial with joint 3), not a cube: at q = 0 the axes are at x = 0, a1, a1 + a2."""
+    a1, a2 = params.joints[1].a, params.joints[2].a
+    axes = {"link1": [0.0, a1], "link2": [a1, a1 + a2], "link3": [a1 + a2]}
+    for name, xs in axes.items():
+        hubs = [c for kind, c, _ in _visual_extents(yourdf, name) if kind == "cylinder"]
+        np.testing.assert_allclose(sorted(c[0] for c in hubs), xs, rtol=0, atol=1e-15)
+        np.testing.assert_allclose([c[1] for c in hubs], 0.0, rtol=0, atol=1e-15)
+    link3 = yourdf.link_map["link3"].visuals
+    assert [v.geometry.cylinder.radius for v in link3] == [params.visual.hub_radius]
+
+
 def test_link_frames_are_the_dh_frames(params, robot):
     """Every URDF link frame (Pinocchio) against the product of DH rows (numpy)."""
     rng = np.random.default_rng(7)

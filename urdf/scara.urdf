@@ -50,6 +50,13 @@
       </geometry>
       <material name="link1_purple" />
     </visual>
+    <visual>
+      <origin xyz="0.225 0 0.0205" rpy="0 0 0" />
+      <geometry>
+        <cylinder radius="0.032" length="0.041" />
+      </geometry>
+      <material name="link1_purple" />
+    </visual>
   </link>
   <link name="link2">
     <inertial>
@@ -60,14 +67,21 @@
     <visual>
       <origin xyz="0.1375 0 0.0085" rpy="0 0 0" />
       <geometry>
-        <box size="0.275 0.06 0.03" />
+        <box size="0.275 0.06 0.017" />
       </geometry>
       <material name="link2_yellow" />
     </visual>
     <visual>
       <origin xyz="0 0 0.0085" rpy="0 0 0" />
       <geometry>
-        <cylinder radius="0.032" length="0.03" />
+        <cylinder radius="0.032" length="0.017" />
+      </geometry>
+      <material name="link2_yellow" />
+    </visual>
+    <visual>
+      <origin xyz="0.275 0 0.0085" rpy="0 0 0" />
+      <geometry>
+        <cylinder radius="0.032" length="0.017" />
       </geometry>
       <material name="link2_yellow" />
     </visual>
@@ -79,14 +93,7 @@
       <inertia ixx="1e-06" ixy="0" ixz="0" iyy="1e-06" iyz="0" izz="1e-06" />
     </inertial>
     <visual>
-      <origin xyz="0 0 0" rpy="0 0 0" />
-      <geometry>
-        <box size="0.06 0.06 0.03" />
-      </geometry>
-      <material name="link3_red" />
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0" />
+      <origin xyz="0 0 0.015" rpy="0 0 0" />
       <geometry>
         <cylinder radius="0.032" length="0.03" />
       </geometry>
