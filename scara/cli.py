@@ -406,12 +406,82 @@ def _run_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_view(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("view", parents=[parents["params"], parents["deg"]],
+                       help="3D viewer: both elbow branches of a target, in the browser",
+                       description="Show both IK branches of a target X Y Z (mm) YAW (rad, "
+                       "or deg) in Meshcat: solution 1 (theta2 >= 0) solid, solution 2 "
+                       "(theta2 < 0) ghosted, each labelled; the target triad, the "
+                       "reachable annulus at the tool height and the joint-4 stroke. "
+                       "--q shows one configuration instead. Without --html it serves "
+                       "the scene live (printing the URL) until Ctrl-C; with --html it "
+                       "writes a self-contained static page and exits.")
+    p.add_argument("target", nargs="*", metavar="X", help="X Y Z (mm) YAW (rad or deg)")
+    p.add_argument("--q", nargs=4, metavar="Q", dest="config",
+                   help="one configuration: THETA1 THETA2 THETA3 (rad or deg) D4 (mm)")
+    p.add_argument("--html", type=Path, metavar="FILE",
+                   help="write meshcat's static page to FILE (opens offline) and exit")
+    p.add_argument("--port", type=_port, metavar="N",
+                   help="web port of the live viewer (default: the first free from 7000)")
+    p.add_argument("--animate", action="store_true",
+                   help="move an arm between the two branches (looping; Ctrl-C stops)")
+    p.add_argument("--no-open", action="store_true",
+                   help="do not open the live viewer in a browser")
+    p.set_defaults(func=_run_view)
+
+
+def _run_view(args: argparse.Namespace) -> int:
+    params = load(args)
+    from scara import viewer
+
+    unit = angle_unit(args)
+    if args.config is not None:
+        if args.target:
+            raise UsageError("give either X Y Z YAW or --q, not both")
+        names = [j.name for j in params.moving_joints]
+        q = q_in(args, params, parse_numbers(names, args.config))
+        from scara.model import Robot
+
+        for v in Robot(params).limit_violations(q):
+            warn(args, _limit_message(args, params, v))
+        scene = viewer.configuration_scene(q, params, angle_unit=unit)
+    else:
+        x, y, z, yaw = parse_numbers(["x", "y", "z", "yaw"], args.target)
+        target = np.array([x / MM_PER_M, y / MM_PER_M, z / MM_PER_M, angle_in(args, yaw)])
+        scene = viewer.branch_scene(target, params, angle_unit=unit)
+        for k, arm in enumerate(scene.arms, start=1):
+            outside = [j.name for j, v in zip(params.moving_joints, arm.q, strict=True)
+                       if not j.lower <= v <= j.upper]
+            if outside:
+                warn(args, f"solution {k} is outside the limits of {', '.join(outside)}")
+    if args.html is not None:
+        if args.port is not None or args.no_open:
+            raise UsageError("--port and --no-open are for the live viewer, not --html")
+        path = viewer.write_html(scene, args.html, animate=args.animate)
+        print(f"wrote {path} (a self-contained page: open it in a browser, no server needed)")
+        return 0
+    viewer.serve(scene, port=args.port, open_browser=not args.no_open, animate=args.animate)
+    return 0
+
+
+def _port(text: str) -> int:
+    """Parse --port: a TCP port, 1 to 65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{value} is not a TCP port (1..65535)")
+    return value
+
+
 #: Each command: a function that adds its subparser (and sets ``func``).
 COMMANDS: list[Callable[[Any, dict[str, argparse.ArgumentParser]], None]] = [
     _add_info,
     _add_fk,
     _add_ik,
     _add_urdf,
+    _add_view,
 ]
 
 

@@ -122,3 +122,31 @@ class OrientationError(ScaraError, ValueError):
             f"straight down (a SCARA reaches only tool z = -z_base, tolerance {tolerance:.1g} rad)"
         )
         super().__init__(msg)
+
+
+class ViewerError(ScaraError, RuntimeError):
+    """The browser viewer cannot run: meshcat or Chromium missing, a file not writable.
+
+    Attributes:
+        reason: What went wrong, with the fix where there is one.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(reason)
+
+
+class PortInUseError(ViewerError):
+    """The viewer's web port is taken by another program.
+
+    Attributes:
+        host: The address the viewer tried to listen on, e.g. ``127.0.0.1``.
+        port: The TCP port.
+    """
+
+    def __init__(self, host: str, port: int) -> None:
+        self.host = host
+        self.port = port
+        super().__init__(f"port {port} on {host} is already in use (another viewer or "
+                         "program listens there): choose another with --port N, or leave "
+                         "--port out to take the first free port from 7000 up")
