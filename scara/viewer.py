@@ -172,7 +172,7 @@ def branch_scene(target: np.ndarray, params: RobotParams | None = None,
     arms = []
     for sol in solutions:
         if sol.singular:
-            name, ghost = "solution (singular: theta2 = 0 or pi)", False
+            name, ghost = "solution (singular: the two branches coincide)", False
         else:
             name, ghost = BRANCH_NAMES[sol.branch], sol.branch < 0
         text = name + (" - ghost" if ghost else "") + "\n" + _format_q(params, sol.q, angle_unit)
@@ -265,28 +265,31 @@ class _Drawing:
         model = pin.buildModelFromXML(urdf)
         visual = pin.buildGeomFromUrdfString(model, urdf, pin.GeometryType.VISUAL)
         self.arms: list[Any] = []
-        arms = list(scene.arms)
+        self.labels = [arm.label for arm in scene.arms]
         self.mover: Any = None
-        if animate and len(arms) == 2:
-            # Both branches as ghosts, one solid arm moving between them.
-            arms = [ArmPose(a.name, a.q, a.label, ghost=True) for a in arms]
-        first: tuple[Any, np.ndarray] | None = None
-        for arm in arms:
-            styled = _styled(visual, arm.ghost, keep_base=not (arm.ghost or animate))
-            if first is not None:
-                _drop_coincident(model, styled, arm.q, *first)
-            else:
-                first = (styled, arm.q)
+        moving = animate and len(scene.arms) == 2
+        solid = _styled(visual, ghost=False, keep_base=True)
+        for k, arm in enumerate(scene.arms):
+            styled = solid
+            if arm.ghost or moving:  # animated: both branches ghosted, one arm moves
+                styled = _styled(visual, ghost=True, keep_base=False)
+                # What the solid arm draws at the other branch in the same place (the
+                # joint-1 hub) is drawn once.
+                if len(scene.arms) == 2:
+                    _drop_coincident(model, styled, arm.q, solid, scene.arms[1 - k].q)
+                if not arm.ghost:
+                    first, _, rest = arm.label.partition("\n")
+                    self.labels[k] = f"{first} - ghost\n{rest}"
             viz = MeshcatVisualizer(model, None, styled)
             viz.initViewer(viewer=vis)
             viz.loadViewerModel(rootNodeName=arm.name)
             viz.display(arm.q)
             self.arms.append(viz)
-        if animate and len(arms) == 2:
-            self.mover = MeshcatVisualizer(model, None, _styled(visual, False, keep_base=True))
+        if moving:
+            self.mover = MeshcatVisualizer(model, None, solid)
             self.mover.initViewer(viewer=vis)
             self.mover.loadViewerModel(rootNodeName="moving arm")
-            self.mover.display(arms[0].q)
+            self.mover.display(scene.arms[0].q)
         self._decorate()
 
     def _decorate(self) -> None:
@@ -348,14 +351,14 @@ class _Drawing:
         reach = math.hypot(x, y)
         along = np.array([x, y]) / reach if reach > 0.0 else np.array([1.0, 0.0])
         across = np.array([-along[1], along[0]])
-        for viz, arm in zip(self.arms, self.scene.arms, strict=True):
+        for viz, arm, text in zip(self.arms, self.scene.arms, self.labels, strict=True):
             pin.forwardKinematics(viz.model, viz.data, arm.q)
             elbow = viz.data.oMi[2].translation.copy()  # the joint-2 axis...
             elbow[2] = viz.data.oMi[3].translation[2]  # ...on link 2's top face
             side = 1.0 if float(np.dot(elbow[:2], across)) >= 0.0 else -1.0
             xy = elbow[:2] + side * LABEL_OFFSET * across
             position = (float(xy[0]), float(xy[1]), float(elbow[2]) + LABEL_LIFT)
-            _label(vis["labels"][arm.name], arm.label, position)
+            _label(vis["labels"][arm.name], text, position)
             _leader(vis["labels"][arm.name + " leader"], elbow, position)
         xy = (reach + LABEL_OFFSET) * along
         _label(vis["labels"]["target"], scene.title, (float(xy[0]), float(xy[1]), z_tool))

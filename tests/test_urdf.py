@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import itertools
 import math
 from pathlib import Path
 
@@ -92,6 +93,7 @@ def test_visuals_are_sized_and_coloured_from_the_tables(params, yourdf):
 
 def _visual_extents(yourdf, link_name):
     """(kind, centre (3,) in the base frame at q = 0, z half-height) of each visual [m]."""
+    yourdf.update_cfg(np.zeros(4))
     T_link = yourdf.get_transform(link_name)
     out = []
     for visual in yourdf.link_map[link_name].visuals:
@@ -117,7 +119,7 @@ def test_generated_link_shapes_stack_without_overlap(params, yourdf):
             assert (kind, centre[2] - half) == (kind, pytest.approx(low, abs=1e-15))
             assert (kind, centre[2] + half) == (kind, pytest.approx(high, abs=1e-15))
     slabs = sorted(expected.values())
-    for (_, top), (bottom, _) in zip(slabs, slabs[1:], strict=False):
+    for (_, top), (bottom, _) in itertools.pairwise(slabs):
         assert top <= bottom + 1e-15
 
 
