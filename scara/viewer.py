@@ -101,8 +101,11 @@ STROKE_COLOUR = 0x404040
 LABEL_FONT_PX = 44  # text rendered at this size, then drawn as a sprite...
 LABEL_LINE_HEIGHT = 0.024  # [m] ...this tall a line in the scene
 LABEL_LIFT = 0.06  # [m] arm labels float this far above the elbow's top...
-LABEL_OFFSET = 0.17  # [m] ...and this far to its side of the line from the base to the tool
+LABEL_OFFSET = 0.12  # [m] ...and this far to its side of the line from the base to the tool
 LEADER_COLOUR = 0x505050
+#: The labels' white box is nearly opaque: text stays legible over any part, and an arm
+#: seen through it is not mistaken for the pale ghost.
+LABEL_BACKGROUND_ALPHA = 235
 ANIMATION_FPS = 30.0
 ANIMATION_SECONDS = 3.0  # one way, from one branch to the other
 
@@ -358,10 +361,11 @@ class _Drawing:
             side = 1.0 if float(np.dot(elbow[:2], across)) >= 0.0 else -1.0
             xy = elbow[:2] + side * LABEL_OFFSET * across
             position = (float(xy[0]), float(xy[1]), float(elbow[2]) + LABEL_LIFT)
-            _label(vis["labels"][arm.name], text, position)
+            _label(vis["labels"][arm.name], text, position, away_from=elbow)
             _leader(vis["labels"][arm.name + " leader"], elbow, position)
         xy = (reach + LABEL_OFFSET) * along
-        _label(vis["labels"]["target"], scene.title, (float(xy[0]), float(xy[1]), z_tool))
+        _label(vis["labels"]["target"], scene.title, (float(xy[0]), float(xy[1]), z_tool),
+               away_from=T[:3, 3])
         _leader(vis["labels"]["target leader"], T[:3, 3], (float(xy[0]), float(xy[1]), z_tool))
 
     def play(self, q_frames: np.ndarray) -> None:
@@ -639,16 +643,17 @@ def _bound_port(http_server: Any) -> int:
 
 
 def _format_q(params: RobotParams, q: np.ndarray, angle_unit: str) -> str:
-    parts = []
+    """``q = (t1, t2, t3 rad, d4 mm)``: the revolute values, their unit, then the others."""
+    revolute, others = [], []
     for joint, value in zip(params.moving_joints, q, strict=True):
         if joint.type == "prismatic":
-            parts.append(f"{value * 1e3:.2f} mm")
+            others.append(f"{value * 1e3:.2f} mm")
         elif angle_unit == "deg":
-            parts.append(f"{math.degrees(value):.2f} deg")
+            revolute.append(f"{math.degrees(value):.2f}")
         else:
-            parts.append(f"{value:.4f}")
-    unit = "" if angle_unit == "deg" else " (rad, mm)"
-    return "q = (" + ", ".join(parts) + ")" + unit
+            revolute.append(f"{value:.4f}")
+    head = ", ".join(revolute) + (" deg" if angle_unit == "deg" else " rad")
+    return "q = (" + ", ".join([head, *others]) + ")"
 
 
 def _format_pose(T: np.ndarray, angle_unit: str) -> str:
@@ -699,15 +704,26 @@ def _annulus(r_in: float, r_out: float, z: float, n: int = 180
     return vertices, faces
 
 
-def _label(node: Any, text: str, position: tuple[float, float, float]) -> None:
-    """A text sprite (always facing the camera, drawn on top) at ``position`` [m]."""
+def _label(node: Any, text: str, position: tuple[float, float, float],
+           away_from: np.ndarray) -> None:
+    """A text sprite (always facing the camera, drawn on top) beside ``position`` [m].
+
+    The sprite's near edge is at ``position``, on the side away from ``away_from`` (3,)
+    [m] as the default camera sees it, so that the box does not cover what it names.
+    """
     mg = _meshcat().geometry
     png, width_px, height_px = _text_png(text)
     material = _SpriteMaterial(map=mg.ImageTexture(mg.PngImage(png)), transparent=True,
                                depthTest=False)
     height = LABEL_LINE_HEIGHT * (text.count("\n") + 1)
-    node.set_object(_Sprite(material, height * width_px / height_px, height))
-    node.set_transform(_translation(position))
+    width = height * width_px / height_px
+    node.set_object(_Sprite(material, width, height))
+    eye = camera_position()
+    forward = np.array(CAMERA_TARGET) - eye
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    side = 1.0 if float(np.dot(np.asarray(position) - away_from, right)) >= 0.0 else -1.0
+    node.set_transform(_translation(np.asarray(position) + side * width / 2 * right))
 
 
 def _leader(node: Any, start: Any, end: Any) -> None:
@@ -728,7 +744,7 @@ def _text_png(text: str) -> tuple[bytes, int, int]:
     pad = LABEL_FONT_PX // 4
     width = max(int(font.getlength(line)) for line in lines) + 2 * pad
     height = line_px * len(lines) + 2 * pad - (line_px - LABEL_FONT_PX)
-    image = Image.new("RGBA", (width, height), (255, 255, 255, 170))
+    image = Image.new("RGBA", (width, height), (255, 255, 255, LABEL_BACKGROUND_ALPHA))
     draw = ImageDraw.Draw(image)
     for k, line in enumerate(lines):
         draw.text((pad, pad + k * line_px), line, font=font, fill=(20, 20, 20, 255))

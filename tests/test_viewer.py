@@ -75,8 +75,8 @@ def test_branch_scene_is_the_two_ik_solutions(params):
         np.testing.assert_array_equal(arm.q, sol.q)
         assert "outside limits: joint4" in arm.label  # d4 = 419.54 mm, report Table 4
     # The report's Table 4, as printed (four decimals), in the labels.
-    assert "(1.4193, 0.2916, 0.1978, 419.54 mm)" in scene.arms[0].label
-    assert "(1.7403, -0.2916, 0.4600, 419.54 mm)" in scene.arms[1].label
+    assert "q = (1.4193, 0.2916, 0.1978 rad, 419.54 mm)" in scene.arms[0].label
+    assert "q = (1.7403, -0.2916, 0.4600 rad, 419.54 mm)" in scene.arms[1].label
     assert "x = -4.4, y = 494.7, z = -361.5 mm, yaw = 1.9087 rad" in scene.title
 
 
@@ -89,7 +89,8 @@ def test_branch_scene_on_the_edge_has_one_arm(params):
 def test_degrees_in_labels(params):
     scene = viewer.branch_scene(ISSUE_TARGET, params, angle_unit="deg")
     q = scene.arms[0].q
-    assert f"{math.degrees(q[0]):.2f} deg" in scene.arms[0].label
+    degrees = ", ".join(f"{math.degrees(v):.2f}" for v in q[:3])
+    assert f"q = ({degrees} deg, {q[3] * 1e3:.2f} mm)" in scene.arms[0].label
     assert "yaw = 28.65 deg" in scene.title
 
 

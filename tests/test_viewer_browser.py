@@ -1,0 +1,276 @@
+"""The viewer in a real browser: what a person sees in headless Chromium.
+
+Each page is rendered by :func:`scara.browser.screenshot` (Debian's ``chromium``,
+SwiftShader software WebGL, every network request refused) and the PNG is read back
+with Pillow. The checks find the report's Figure 1 colours of link 1 (purple) and link 2
+(yellow) twice: saturated (the solid arm) and pale (the ghost). Then, independently of
+the picture, each branch's elbow is computed by the closed-form IK and projected through
+the viewer's camera (position, field of view, window size): the solid colour must be at
+the solid branch's elbow and the pale one at the ghost's. A page without the ghost, and
+an empty one, fail the same checks.
+
+No skip: without chromium these tests fail, saying how to install it (`make test` and
+`.ci/run` install it with apt-get when it is missing).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from test_viewer import free_port
+
+from scara import viewer
+from scara.browser import INSTALL_HINT, find_chromium, screenshot
+from scara.errors import ViewerError
+from scara.kinematics import default_geometry, inverse_kinematics
+
+ROOT = Path(__file__).resolve().parents[1]
+SIZE = (1280, 800)  # [px] window and picture
+DATA1 = np.array([-4.4469e-3, 494.7289e-3, -361.5398e-3, 1.9087])  # report data 1 [m, rad]
+DATA2 = np.array([429.4391e-3, -191.7026e-3, 4.7430e-3, -0.8045 + 0.6966 + 0.8351])
+ISSUE_TARGET = np.array([0.300, 0.200, -0.100, 0.5])
+
+#: Hue windows [deg] of link 1's purple (rgba hue 276) and link 2's yellow (hue 49):
+#: Phong shading changes a face's brightness, not its hue; the floor, the annulus
+#: (hue 211), the base (220), the triad and the labels (grey) lie outside both.
+HUES = {"purple": (262.0, 292.0), "yellow": (40.0, 60.0)}
+#: Saturation of a lit solid face: the report's colours have 0.67 (purple) and 0.89
+#: (yellow); measured on lit faces 0.6 to 0.9.
+SOLID_SATURATION = (0.5, 1.0)
+#: A ghost face: the colour 35 % of the way to white and 45 % opaque over the light
+#: floor; measured 0.25 to 0.40. Both windows leave a gap around 0.5.
+GHOST_SATURATION = (0.15, 0.47)
+#: Darker pixels (shadowed edges, grid lines) are not classified.
+VALUE_MIN = 0.3
+#: A colour region counts when this many pixels remain after two erosions (which remove
+#: the 1-2 px anti-aliased rims where a solid edge blends into the background and passes
+#: through the ghost's saturation). The smallest real region, data 1's ghost link 2
+#: half-hidden by the solid arm, has about 1,000.
+MIN_REGION_PX = 300
+#: Around each projected elbow (the joint-2 axis on link 2's top face, a hub of radius
+#: 32 mm, about 20 px in the picture) this disc must be mostly the arm's colour.
+SPOT_RADIUS_PX = 5
+SPOT_FRACTION = 0.6
+#: Mean |difference| of two pictures [0-255 per channel]: one page rendered twice
+#: (software WebGL is deterministic, up to the labels' texture filtering) stays below
+#: SAME_PAGE_DIFF; two different targets move both arms and exceed DIFFERENT_PAGE_DIFF.
+SAME_PAGE_DIFF = 0.5
+DIFFERENT_PAGE_DIFF = 3.0
+
+
+# ------------------------------------------------------------------ the checker
+
+
+def load(png):
+    image = Image.open(png).convert("RGB")
+    hsv = np.asarray(image.convert("HSV"), dtype=float) / 255.0
+    return np.asarray(image, dtype=float), hsv
+
+
+def colour_masks(hsv):
+    """{(colour, kind): (H, W) bool} for colour in purple, yellow and kind in solid, ghost."""
+    hue, sat, val = hsv[..., 0] * 360.0, hsv[..., 1], hsv[..., 2]
+    masks = {}
+    for colour, (h0, h1) in HUES.items():
+        for kind, (s0, s1) in (("solid", SOLID_SATURATION), ("ghost", GHOST_SATURATION)):
+            masks[colour, kind] = ((hue >= h0) & (hue <= h1) & (sat >= s0) & (sat <= s1)
+                                   & (val >= VALUE_MIN))
+    return masks
+
+
+def erode(mask, times=2):
+    for _ in range(times):
+        inner = mask.copy()
+        inner[1:] &= mask[:-1]
+        inner[:-1] &= mask[1:]
+        inner[:, 1:] &= mask[:, :-1]
+        inner[:, :-1] &= mask[:, 1:]
+        inner[[0, -1]] = False
+        inner[:, [0, -1]] = False
+        mask = inner
+    return mask
+
+
+def project(point, size=SIZE):
+    """Pixel (u, v) of a base-frame point [m] through the viewer's camera (three.js
+    perspective: vertical field of view CAMERA_FOV, aspect from the window, up = base z)."""
+    width, height = size
+    eye = viewer.camera_position()
+    forward = np.array(viewer.CAMERA_TARGET) - eye
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    d = np.asarray(point, dtype=float) - eye
+    depth = d @ forward
+    half = math.tan(math.radians(viewer.CAMERA_FOV) / 2)
+    ndc = np.array([(d @ right) / (depth * half * width / height), (d @ up) / (depth * half)])
+    return (ndc[0] + 1) / 2 * width, (1 - ndc[1]) / 2 * height
+
+
+def elbow_top(q):
+    """The joint-2 axis on link 2's top face (z = h = 58 mm), from the DH lengths [m]."""
+    g = default_geometry()
+    return np.array([g.a1 * math.cos(q[0]), g.a1 * math.sin(q[0]), g.h])
+
+
+def spot_fraction(mask, uv):
+    height, width = mask.shape
+    v, u = np.mgrid[0:height, 0:width]
+    disc = (u - uv[0]) ** 2 + (v - uv[1]) ** 2 <= SPOT_RADIUS_PX**2
+    return float(mask[disc].mean())
+
+
+def two_arm_problems(png, target):
+    """What is wrong with the picture of the two-branch page of ``target`` (empty: fine)."""
+    _, hsv = load(png)
+    masks = colour_masks(hsv)
+    problems = []
+    for (colour, kind), mask in masks.items():
+        count = int(erode(mask).sum())
+        if count < MIN_REGION_PX:
+            problems.append(f"{kind} {colour}: {count} px < {MIN_REGION_PX}")
+    solid_q, ghost_q = (s.q for s in inverse_kinematics(target))
+    for kind, q in (("solid", solid_q), ("ghost", ghost_q)):
+        uv = project(elbow_top(q))
+        fraction = spot_fraction(masks["yellow", kind], uv)
+        if fraction < SPOT_FRACTION:
+            problems.append(f"{kind} elbow at pixel ({uv[0]:.0f}, {uv[1]:.0f}): only "
+                            f"{fraction:.0%} {kind} yellow")
+    return problems
+
+
+def mean_difference(png_a, png_b):
+    return float(np.mean(np.abs(load(png_a)[0] - load(png_b)[0])))
+
+
+# ------------------------------------------------------------------ pages and pictures
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    try:
+        return find_chromium()
+    except ViewerError as e:
+        pytest.fail(f"{e}. The browser tests are not optional.")
+
+
+@pytest.fixture(scope="module")
+def pictures(chromium, tmp_path_factory):
+    """The PNG of each page, rendered once for the module."""
+    out = tmp_path_factory.mktemp("browser")
+    pages = {
+        "data1": viewer.branch_scene(DATA1),
+        "data2": viewer.branch_scene(DATA2),
+        # One arm only: the solid branch of data 1, as `scara view --q` draws it.
+        "one_arm": viewer.configuration_scene(inverse_kinematics(DATA1)[0].q),
+    }
+    pngs = {}
+    for name, scene in pages.items():
+        html = viewer.write_html(scene, out / f"{name}.html")
+        pngs[name] = screenshot(html, out / f"{name}.png", size=SIZE)
+    pngs["data1_again"] = screenshot(out / "data1.html", out / "data1_again.png", size=SIZE)
+    # The viewer with nothing drawn: meshcat's static page of an empty scene.
+    with viewer.MeshcatServer(port=0) as server:
+        (out / "empty.html").write_text(server.visualizer().static_html(), encoding="utf-8")
+    pngs["empty"] = screenshot(out / "empty.html", out / "empty.png", size=SIZE)
+    return pngs
+
+
+def test_chromium_is_there_or_the_failure_says_how_to_install(monkeypatch):
+    monkeypatch.setenv("PATH", "/nonexistent")
+    with pytest.raises(ViewerError) as info:
+        find_chromium()
+    assert str(info.value) == INSTALL_HINT
+    assert "apt-get install chromium" in INSTALL_HINT
+
+
+@pytest.mark.parametrize(("name", "target"), [("data1", DATA1), ("data2", DATA2)])
+def test_both_arms_are_seen(pictures, name, target):
+    assert two_arm_problems(pictures[name], target) == []
+
+
+def test_a_page_without_the_ghost_fails_the_check(pictures):
+    problems = two_arm_problems(pictures["one_arm"], DATA1)
+    assert any(p.startswith("ghost yellow") for p in problems), problems
+    assert any(p.startswith("ghost elbow") for p in problems), problems
+    assert not any(p.startswith(("solid yellow", "solid purple", "solid elbow"))
+                   for p in problems), problems  # the solid arm itself is found
+
+
+def test_an_empty_page_fails_the_check(pictures):
+    problems = two_arm_problems(pictures["empty"], DATA1)
+    assert len(problems) == 6, problems  # four colour regions and both elbows missing
+
+
+def test_data1_and_data2_look_different(pictures):
+    same = mean_difference(pictures["data1"], pictures["data1_again"])
+    different = mean_difference(pictures["data1"], pictures["data2"])
+    assert same < SAME_PAGE_DIFF, same
+    assert different > DIFFERENT_PAGE_DIFF, different
+    # And data 2's arms are not where data 1's are: data 1's elbows show no solid arm
+    # in data 2's picture, and the other way round.
+    for png, other in ((pictures["data2"], DATA1), (pictures["data1"], DATA2)):
+        masks = colour_masks(load(png)[1])
+        solid_q = inverse_kinematics(other)[0].q
+        assert spot_fraction(masks["yellow", "solid"], project(elbow_top(solid_q))) < 0.1
+
+
+def test_issue_command_page_shows_two_arms(chromium, tmp_path):
+    """The issue's 'done when': `scara view 300 200 -100 0.5 --html out.html`."""
+    exe = Path(sys.executable).parent / "scara"
+    subprocess.run([str(exe), "view", "300", "200", "-100", "0.5", "--html", "out.html"],
+                   cwd=tmp_path, check=True, capture_output=True)
+    png = screenshot(tmp_path / "out.html", tmp_path / "out.png", size=SIZE)
+    assert two_arm_problems(png, ISSUE_TARGET) == []
+
+
+def test_live_server_page_shows_two_arms(chromium, tmp_path):
+    """The live viewer: the scene arrives over meshcat's websocket."""
+    port = free_port()
+    stop, log = threading.Event(), io.StringIO()
+    worker = threading.Thread(target=viewer.serve, args=(viewer.branch_scene(ISSUE_TARGET),),
+                              kwargs={"port": port, "open_browser": False, "stop": stop,
+                                      "out": log})
+    worker.start()
+    try:
+        deadline = time.monotonic() + 60
+        while "meshcat viewer at" not in log.getvalue() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        png = screenshot(f"http://127.0.0.1:{port}/static/", tmp_path / "live.png",
+                         size=SIZE, offline=False)
+    finally:
+        stop.set()
+        worker.join(timeout=30)
+    assert two_arm_problems(png, ISSUE_TARGET) == []
+
+
+def test_readme_screenshot_is_made_by_the_script_and_current(chromium, tmp_path):
+    fresh = tmp_path / "scara_view.png"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "screenshot.py"), "--out",
+                    str(fresh)], check=True, capture_output=True)
+    committed = ROOT / "docs" / "img" / "scara_view.png"
+    assert two_arm_problems(fresh, ISSUE_TARGET) == []
+    assert two_arm_problems(committed, ISSUE_TARGET) == []
+    assert Image.open(committed).size == Image.open(fresh).size == SIZE
+    difference = mean_difference(committed, fresh)
+    assert difference < SAME_PAGE_DIFF, (
+        f"docs/img/scara_view.png is stale (mean difference {difference:.2f}): run "
+        "`.venv/bin/python scripts/screenshot.py`")
+
+
+def test_screenshot_script_small_size(chromium, tmp_path):
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "screenshot.py"), "--out",
+                           str(tmp_path / "s.png"), "--width", "640", "--height", "400"],
+                          check=True, capture_output=True, text=True)
+    assert "640 x 400 px" in done.stdout
+    assert Image.open(tmp_path / "s.png").size == (640, 400)
