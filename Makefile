@@ -1,14 +1,15 @@
 # Two commands on a fresh machine:
 #   make demo   creates .venv, installs scara, prints the DH table, FK of the report's
-#               data 1 and both IK branches
-#   make test   creates .venv if missing, installs scara with its test extras, runs
-#               the whole suite
+#               data 1 and both IK branches,
+#               and writes the 3D viewer's static page of data 1 (out/scara_data1.html)
+#   make test   creates .venv if missing, installs scara with its test extras (and
+#               Debian's chromium with apt-get when it is missing), runs the whole suite
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 PIP := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test install install-test urdf clean
+.PHONY: demo test install install-test install-viewer chromium urdf clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,12 +20,29 @@ $(VENV)/.installed-base: pyproject.toml | $(BIN)/python
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 	$(PIP) -e '.[test]'
+	touch $@ $(VENV)/.installed-base $(VENV)/.installed-viewer
+
+# The browser viewer (meshcat).
+$(VENV)/.installed-viewer: pyproject.toml | $(BIN)/python
+	$(PIP) -e '.[viewer]'
 	touch $@ $(VENV)/.installed-base
 
 install: $(VENV)/.installed-base
 install-test: $(VENV)/.installed-test
+install-viewer: $(VENV)/.installed-viewer
 
-demo: install
+# The real-browser test needs Debian's chromium: installed with apt-get when missing
+# (as root, as on CI; otherwise through sudo).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "== chromium is missing: installing Debian's chromium package"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install \
+	    -y -qq --no-install-recommends chromium >/dev/null; }
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "chromium could not be installed: run 'apt-get install chromium' as root"; exit 1; }
+
+demo: install-viewer
 	@echo "== scara info   (report Table 2 and Table 1)"
 	@$(BIN)/scara info
 	@echo
@@ -33,8 +51,13 @@ demo: install
 	@echo
 	@echo "== scara ik -4.4469 494.7289 -361.5398 1.9087   (report Table 4, data 1)"
 	@$(BIN)/scara ik -4.4469 494.7289 -361.5398 1.9087
+	@echo
+	@echo "== scara view -4.4469 494.7289 -361.5398 1.9087 --html out/scara_data1.html   (both branches in 3D)"
+	@mkdir -p out
+	@$(BIN)/scara view -4.4469 494.7289 -361.5398 1.9087 --html out/scara_data1.html
+	@echo "open $(CURDIR)/out/scara_data1.html in a browser (it needs no server)"
 
-test: install-test
+test: install-test chromium
 	$(BIN)/python -m pytest
 
 urdf: install

@@ -181,18 +181,27 @@ def test_triad_annulus_and_stroke(params, geometry):
 def test_labels_name_each_branch_beside_its_own_elbow(params, geometry):
     scene = viewer.branch_scene(ISSUE_TARGET, params)
     window, _ = record(scene)
+    eye = viewer.camera_position()
+    right = np.cross(np.array(viewer.CAMERA_TARGET) - eye, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
     for arm in scene.arms:
-        position = matrix(window.last("set_transform", f"/meshcat/labels/{arm.name}"))[:3, 3]
-        t1 = arm.q[0]
-        elbow = np.array([geometry.a1 * math.cos(t1), geometry.a1 * math.sin(t1)])
-        other = next(a for a in scene.arms if a is not arm)
-        other_elbow = geometry.a1 * np.array([math.cos(other.q[0]), math.sin(other.q[0])])
-        # Nearer its own elbow than the other one, at LABEL_OFFSET beside it.
-        assert np.linalg.norm(position[:2] - elbow) < np.linalg.norm(position[:2] - other_elbow)
-        assert np.linalg.norm(position[:2] - elbow) == pytest.approx(viewer.LABEL_OFFSET)
+        centre = matrix(window.last("set_transform", f"/meshcat/labels/{arm.name}"))[:3, 3]
         sprite = window.last("set_object", f"/meshcat/labels/{arm.name}")["object"]
         assert sprite["object"]["type"] == "Sprite"
         assert sprite["images"][0]["url"].startswith("data:image/png;base64,")
+        width = sprite["object"]["matrix"][0]
+        t1 = arm.q[0]
+        elbow = np.array([geometry.a1 * math.cos(t1), geometry.a1 * math.sin(t1), geometry.h])
+        other = next(a for a in scene.arms if a is not arm)
+        other_elbow = geometry.a1 * np.array([math.cos(other.q[0]), math.sin(other.q[0])])
+        # The box's near edge is LABEL_OFFSET beside its own elbow (LABEL_LIFT above it),
+        # the box reaching away from the elbow as the camera sees it.
+        side = np.sign((centre - elbow) @ right)
+        edge = centre - side * width / 2 * right
+        assert np.linalg.norm(edge[:2] - elbow[:2]) == pytest.approx(viewer.LABEL_OFFSET)
+        assert edge[2] == pytest.approx(geometry.h + viewer.LABEL_LIFT)
+        assert (np.linalg.norm(edge[:2] - elbow[:2])
+                < np.linalg.norm(edge[:2] - other_elbow))
 
 
 def test_same_camera_in_both_modes(params):
