@@ -152,7 +152,10 @@ def default_geometry() -> ScaraGeometry:
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
     """Wrap angles [rad] into (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    # An angle within an ulp or two above -pi rounds to -pi (pi - a rounds to 2 pi,
+    # whose mod is 2 pi minus an ulp); -pi is pi in (-pi, pi].
+    return np.where(wrapped <= -np.pi, np.pi, wrapped)
 
 
 def as_finite(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:

@@ -368,10 +368,12 @@ class _Drawing:
                away_from=T[:3, 3])
         _leader(vis["labels"]["target leader"], T[:3, 3], (float(xy[0]), float(xy[1]), z_tool))
 
-    def play(self, q_frames: np.ndarray) -> None:
+    def play(self, q_frames: np.ndarray, stop: threading.Event) -> None:
         """Show the moving arm at each configuration of ``q_frames`` in turn, live."""
         period = 1.0 / ANIMATION_FPS
         for q in q_frames:
+            if stop.is_set():
+                return
             started = time.monotonic()
             self.mover.display(q)
             time.sleep(max(0.0, period - (time.monotonic() - started)))
@@ -517,7 +519,7 @@ def serve(scene: ViewScene, port: int | None = None, open_browser: bool = True,
             frames = _ping_pong(scene) if animate else None
             while not stop.is_set():
                 if frames is not None:
-                    drawing.play(frames)
+                    drawing.play(frames, stop)
                 else:
                     stop.wait(0.2)
     except KeyboardInterrupt:

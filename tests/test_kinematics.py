@@ -331,3 +331,24 @@ def test_narrow_revolute_limits_shift_by_two_pi(geometry):
     np.testing.assert_allclose(best.q[[0, 2]], q[[0, 2]] + 2 * math.pi, atol=1e-12)
     assert best.within_limits
     np.testing.assert_allclose(forward_kinematics(best.q), forward_kinematics(q), atol=1e-12)
+
+
+def test_wrap_angle_never_returns_minus_pi():
+    """Angles an ulp or a few above -pi (found by hypothesis: FK then IK of
+    q3 = -3.1415926535897927 gave exactly -pi) wrap into (-pi, pi]."""
+    from scara.kinematics import wrap_angle
+
+    angles = np.array([np.nextafter(-np.pi, 0.0), -np.pi, np.pi, -3.1415926535897927,
+                       -3 * np.pi, 3 * np.pi])
+    above = -np.pi
+    for _ in range(8):  # the eight floats just above -pi
+        above = np.nextafter(above, 0.0)
+        angles = np.append(angles, above)
+    wrapped = wrap_angle(angles)
+    assert np.all(wrapped > -np.pi) and np.all(wrapped <= np.pi)
+    # Wrapping changes an angle by whole turns only (to the rounding of pi - a).
+    turns = (angles - wrapped) / (2 * np.pi)
+    np.testing.assert_allclose(turns, np.round(turns), rtol=0, atol=1e-15)
+    q = np.array([-2.0, 0.5, -3.1415926535897927, 0.25])
+    for sol in inverse_kinematics(forward_kinematics(q)):
+        assert np.all(sol.q[:3] > -np.pi) and np.all(sol.q[:3] <= np.pi)
