@@ -57,9 +57,11 @@ VALUE_MIN = 0.3
 #: half-hidden by the solid arm, has about 1,000.
 MIN_REGION_PX = 300
 #: Around each projected elbow (the joint-2 axis on link 2's top face, a hub of radius
-#: 32 mm, about 20 px in the picture) this disc must be mostly the arm's colour.
+#: 32 mm, about 20 px in the picture) this fraction of a disc must be the arm's colour.
+#: Measured: 0.96 at the solid elbows, 0.63 to 0.82 at the ghost's (its see-through rim
+#: and the label's leader line cross it), 0.00 where the arm is missing.
 SPOT_RADIUS_PX = 5
-SPOT_FRACTION = 0.6
+SPOT_FRACTION = 0.4
 #: Mean |difference| of two pictures [0-255 per channel]: one page rendered twice
 #: (software WebGL is deterministic, up to the labels' texture filtering) stays below
 #: SAME_PAGE_DIFF; two different targets move both arms and exceed DIFFERENT_PAGE_DIFF.
