@@ -18,6 +18,12 @@ from scara.kinematics import as_finite
 from scara.params import RobotParams, default_params
 from scara.urdf import generate_urdf
 
+#: ``reference`` names of :meth:`Robot.jacobian`: frame of the axes the twist is in.
+JACOBIAN_REFERENCES = {
+    "world_aligned": pin.LOCAL_WORLD_ALIGNED,  # base axes, at the frame's origin (J_base)
+    "local": pin.LOCAL,  # the frame's own axes (J_tool)
+}
+
 
 class Robot:
     """Pinocchio model of a robot described by a parameter file.
@@ -123,9 +129,7 @@ class Robot:
         Raises:
             InputError: Wrong shape, not finite, or no such frame.
         """
-        if not self.model.existFrame(frame):
-            raise InputError("frame", f"no frame {frame!r} (frames: {', '.join(self.link_names)})")
-        frame_id = self.model.getFrameId(frame)
+        frame_id = self._frame_id(frame)
         qs = as_finite("q", q, (self.nq,))
         flat = qs.reshape(-1, self.nq)
         out = np.empty((flat.shape[0], 4, 4))
@@ -133,6 +137,89 @@ class Robot:
             pin.forwardKinematics(self.model, self.data, qk)
             out[k] = pin.updateFramePlacement(self.model, self.data, frame_id).homogeneous
         return out.reshape(*qs.shape[:-1], 4, 4)
+
+    # -------------------------------------------------------------- Jacobians (issue 3)
+
+    def _frame_id(self, frame: str | None) -> int:
+        """Pinocchio index of a named frame; None for the tool frame."""
+        if frame is None:
+            return int(self.tool_frame_id)
+        if not self.model.existFrame(frame):
+            raise InputError("frame", f"no frame {frame!r} (frames: {', '.join(self.link_names)})")
+        return int(self.model.getFrameId(frame))
+
+    @staticmethod
+    def _reference(reference: str) -> pin.ReferenceFrame:
+        """Pinocchio's reference frame for ``"world_aligned"`` or ``"local"``."""
+        try:
+            return JACOBIAN_REFERENCES[reference]
+        except (KeyError, TypeError):
+            raise InputError("reference", f"must be one of {', '.join(JACOBIAN_REFERENCES)}, "
+                             f"got {reference!r}") from None
+
+    def jacobian(self, q: object, reference: str = "world_aligned",
+                 frame: str | None = None) -> np.ndarray:
+        """Frame Jacobian by Pinocchio (``computeFrameJacobian``).
+
+        Args:
+            q: (nq,) joint values [rad, m], or (..., nq) for a loop over configurations.
+            reference: ``"world_aligned"``: the twist of the frame's origin in base axes
+                (LOCAL_WORLD_ALIGNED; J_base, the report's ^0J); ``"local"``: the same
+                twist in the frame's own axes (LOCAL; J_tool for the tool).
+            frame: Frame name; None for the tool frame (``tool0``).
+
+        Returns:
+            (6, nq) J, rows (v [m/s], omega [rad/s]) per unit joint rate, or (..., 6, nq).
+
+        Raises:
+            InputError: Wrong shape, not finite, unknown frame or reference.
+        """
+        rf = self._reference(reference)
+        frame_id = self._frame_id(frame)
+        qs = as_finite("q", q, (self.nq,))
+        flat = qs.reshape(-1, self.nq)
+        out = np.empty((flat.shape[0], 6, self.nq))
+        for k, qk in enumerate(flat):
+            out[k] = pin.computeFrameJacobian(self.model, self.data, qk, frame_id, rf)
+        return out.reshape(*qs.shape[:-1], 6, self.nq)
+
+    def jacobian_time_variation(self, q: object, dq: object, reference: str = "world_aligned",
+                                frame: str | None = None) -> np.ndarray:
+        """Time derivative dJ/dt of a frame Jacobian, by Pinocchio.
+
+        Pinocchio's ``computeJointJacobiansTimeVariation`` and
+        ``getFrameJacobianTimeVariation``. For Pinocchio 4.1, and every ``reference``,
+        this is the time derivative of :meth:`jacobian` with the same ``reference``
+        along ``dq`` (the test suite checks it by central differences of
+        :meth:`jacobian`, so a change of Pinocchio's convention would fail there).
+
+        Args:
+            q: (nq,) joint values [rad, m], or (..., nq).
+            dq: Joint velocities [rad/s, m/s], the shape of ``q``.
+            reference: ``"world_aligned"`` or ``"local"``, as for :meth:`jacobian`.
+            frame: Frame name; None for the tool frame.
+
+        Returns:
+            (6, nq) dJ/dt, or (..., 6, nq).
+
+        Raises:
+            InputError: Wrong shapes, not finite, unknown frame or reference.
+        """
+        rf = self._reference(reference)
+        frame_id = self._frame_id(frame)
+        qs = as_finite("q", q, (self.nq,))
+        dqs = as_finite("dq", dq, (self.nq,))
+        if dqs.shape != qs.shape:
+            raise InputError("dq", f"must have the shape of q {qs.shape}, got {dqs.shape}")
+        flat, dflat = qs.reshape(-1, self.nq), dqs.reshape(-1, self.nq)
+        out = np.empty((flat.shape[0], 6, self.nq))
+        for k, (qk, dqk) in enumerate(zip(flat, dflat, strict=True)):
+            pin.computeJointJacobiansTimeVariation(self.model, self.data, qk, dqk)
+            pin.updateFramePlacement(self.model, self.data, frame_id)
+            out[k] = pin.getFrameJacobianTimeVariation(self.model, self.data, frame_id, rf)
+        return out.reshape(*qs.shape[:-1], 6, self.nq)
+
+    # -------------------------------------------------------------- end of Jacobians
 
     def frame_poses(self, q: object) -> dict[str, np.ndarray]:
         """Poses of every link frame and of the tool frame in the base frame.
