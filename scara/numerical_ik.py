@@ -1,0 +1,607 @@
+"""Numerical inverse kinematics on the Jacobian (report 6.4), with safeguards stated.
+
+Three methods solve F(q) = 0 for the task residual, in SI::
+
+    e(q) = (p(q) - p_target, wrap(yaw(q) - yaw_target))     [m, m, m, rad]
+
+- ``"newton"``: Newton-Raphson, q <- q - J^-1 e with the 4x4 task Jacobian J
+  (rows x, y, z, yaw) solved by LU, as the report writes it.
+- ``"pinv"``: Gauss-Newton with the Moore-Penrose pseudo-inverse of the **6x4**
+  geometric Jacobian J_base (the report's ^0J, rows v, omega) and the 6-vector
+  residual (p - p_target, log3(R R_target^T)); singular values below
+  ``PINV_RCOND`` sigma_max are dropped. The two rows (omega_x, omega_y) of a SCARA's
+  J_base are zero and so are those residual rows, so away from the singularity
+  J^+ e = J_task^-1 e: the pseudo-inverse step *is* the Newton step.
+- ``"dls"``: damped least squares, q <- q - (J^T J + lambda I)^-1 J^T e on the task
+  Jacobian, a Levenberg-Marquardt method with adaptive damping
+  lambda = mu |e| (Fan and Yuan's choice, which keeps quadratic convergence near a
+  regular solution): a step is accepted when the actual decrease of |e|^2 is at least
+  ``DLS_ACCEPT`` of the decrease the linear model predicts (ratio rho); mu is divided
+  by 4 when rho > 0.75 and multiplied by 4 when rho < 0.25. A rejected step costs an
+  iteration and leaves q where it was.
+
+The single-target :func:`solve` runs on **Pinocchio's** FK and Jacobian (through
+:class:`scara.model.Robot`); the vectorised :func:`solve_batch` runs the same
+iteration on the closed forms of :mod:`scara.kinematics` and :mod:`scara.jacobian`.
+
+Safeguards, the same for every method:
+
+- **Joint limits** (``limits="clamp"``, the default): after every step each revolute
+  angle is wrapped into (-pi, pi] (shifted by 2 pi where wider limits need it, as the
+  analytic IK does) and every joint is clamped to its limits: a projection onto the
+  box of joint limits. A target that needs d4 outside its range then ends with
+  success = False and the z residual left. ``limits="ignore"`` only wraps.
+- **Singular start or iterate**: where |sin theta2| < ``SINGULAR_TOL`` (the 4x4 task
+  Jacobian is not invertible) Newton-Raphson takes a damped least-squares step with
+  lambda = ``NEWTON_FALLBACK_DAMPING`` instead (counted in ``fallback_steps``). On the
+  singularity a purely radial residual is orthogonal to the Jacobian's range, a
+  stationary point of |e|^2 where every method's step is zero (|J^T e| below
+  ``STATIONARY_RTOL`` |J| |e|); there theta2 is moved once by ``SINGULAR_ESCAPE``
+  towards +pi/2 (the branch-1 side, the best-conditioned arm) and theta3 back by as
+  much, so the yaw stays; counted in ``escapes``.
+- **Bounded damped least squares**: with limits="clamp" a joint that sits at a limit
+  and that the step would push beyond it is left out of that step (its Jacobian
+  column dropped), so the damping adapts to the decrease the step can really make.
+- **Residual weighting** (``position_weight``, default 1): the steps use
+  W e and W J with W = diag(w, w, w, 1), which changes the path (hence, from a far
+  start, possibly the branch) of the damped step and of the pseudo-inverse at a
+  singular point, not the solution nor the tolerances. w = 1 weighs 1 m like 1 rad
+  (SI); w = 1000 measures the position in mm, like the report's toolbox model, which
+  reproduces its Table 4 column "toolbox" (see the README).
+- **Termination**: success when |p - p_target| <= tol_position and
+  |yaw error| <= tol_yaw; otherwise the solver stops after ``max_iterations`` steps or
+  when a step moves no joint by more than ``STALL_STEP`` (a least-squares minimum
+  that is not a solution, e.g. a target beyond the outer radius). The result is always
+  finite.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+
+from scara.errors import InputError, UnreachableError
+from scara.jacobian import SINGULAR_TOL, TASK_ROWS, geometric_jacobian
+from scara.kinematics import (
+    ScaraGeometry,
+    _fit_revolute_limits,
+    as_finite,
+    default_geometry,
+    forward_kinematics,
+    inverse_kinematics,
+    matrix_from_pose,
+    pose_from_matrix,
+    scara_geometry,
+    wrap_angle,
+)
+
+if TYPE_CHECKING:
+    from scara.model import Robot
+
+Method = Literal["newton", "pinv", "dls"]
+Limits = Literal["clamp", "ignore"]
+
+#: The methods, in the order of the report's Table 6 (plus damped least squares).
+METHODS: tuple[str, ...] = ("newton", "pinv", "dls")
+METHOD_NAMES = {
+    "newton": "Newton-Raphson (J_task^-1)",
+    "pinv": "pseudo-inverse (Gauss-Newton, 6x4 J_base^+)",
+    "dls": "damped least squares (Levenberg-Marquardt)",
+}
+#: Default tolerances (issue 3): 1e-10 m on the position error, 1e-10 rad on the yaw.
+DEFAULT_TOL_POSITION = 1e-10  # [m]
+DEFAULT_TOL_YAW = 1e-10  # [rad]
+#: Default iteration cap. From random starts Newton needs ~5-15 steps and damped least
+#: squares ~10-30 (scripts/compare_ik.py measures it): 100 leaves room, and bounds the
+#: work on an unreachable target.
+DEFAULT_MAX_ITERATIONS = 100
+#: Singular values below PINV_RCOND * sigma_max count as zero in the pseudo-inverse:
+#: a step along them would be 1e9 times the residual.
+PINV_RCOND = 1e-9
+#: Damping of Newton's fallback step on the singularity [m^2, the unit of J^T J's
+#: position block]: (a1 a2 sin theta2)^2 at theta2 ~ 0.16 rad, so only the lost
+#: direction (singular value ~0) is damped away.
+NEWTON_FALLBACK_DAMPING = 1e-4
+#: Damped least squares: lambda = mu |e|; mu starts at DLS_MU0 and stays within
+#: [DLS_MU_MIN, DLS_MU_MAX] [SI: m, as |e| mixes m and rad one to one].
+DLS_MU0 = 1e-2
+DLS_MU_MIN = 1e-10
+DLS_MU_MAX = 1e10
+#: A damped least-squares step is accepted when the actual decrease of |e|^2 is at least
+#: this fraction of the predicted one.
+DLS_ACCEPT = 1e-4
+#: A step that moves every joint by less than this [rad or m] (after the projection onto
+#: the limits) makes no progress: about 15 ulps of pi.
+STALL_STEP = 1e-14
+#: How far the escape from a singular stationary point moves theta2 [rad]: far enough
+#: that the next Jacobian is well conditioned (|sin theta2| = 0.48; after a 0.01 rad
+#: escape Newton's next step along theta2 is ~100 rad and it wanders off).
+SINGULAR_ESCAPE = 0.5
+#: On the singularity a residual counts as orthogonal to the Jacobian's range (a
+#: stationary point of |e|^2) when |J^T e| <= this * |J|_F |e|: with theta2 = pi in
+#: floating point, sin theta2 = 1.2e-16 and |J^T e| / (|J| |e|) is of that order.
+STATIONARY_RTOL = 1e-9
+#: How often one solve may escape (a second stationary point on the singularity is a
+#: least-squares minimum outside the workspace, not a start to leave).
+MAX_ESCAPES = 1
+#: Residual norms below this [SI] are rounding noise (FK of a 0.5 m arm rounds at
+#: ~1e-16 m, amplified by the Jacobian solve): :func:`convergence_order` ignores them.
+ORDER_FLOOR = 1e-13
+#: A numerical solution "is" an analytic branch when they differ by less than this
+#: [rad, m] (wrapped). The solution is accurate to ~ tol / sigma_min: 1e-10 / 6e-5 ~
+#: 2e-6 within 1e-3 rad of theta2 = 0, where the branches are 2e-3 apart.
+BRANCH_TOL = 1e-5
+
+_CONVERGED, _MAX_ITERATIONS, _STALLED, _RUNNING = "converged", "max_iterations", "stalled", ""
+
+
+@dataclass(frozen=True)
+class NumericalIKResult:
+    """The outcome of one numerical IK solve.
+
+    Attributes:
+        q: (4,) final joint values (theta1, theta2, theta3 [rad], d4 [m]); always finite.
+        success: The residual is within both tolerances.
+        status: ``"converged"``, ``"max_iterations"`` or ``"stalled"``.
+        method: ``"newton"``, ``"pinv"`` or ``"dls"``.
+        iterations: Steps tried (for ``"dls"`` including rejected ones).
+        residuals: (k + 1,) |e| after each accepted step, the start first [SI: m and
+            rad in one 2-norm, 1 m ~ 1 rad].
+        position_errors: (k + 1,) |p - p_target| along the same iterates [m].
+        yaw_errors: (k + 1,) |wrap(yaw - yaw_target)| [rad].
+        branch: +1 or -1 when q equals that analytic solution (``inverse_kinematics``,
+            angles wrapped, within ``BRANCH_TOL``); None if it equals neither (or the
+            solve failed).
+        branch_label: The analytic solution's label (says "singular" on the edge).
+        fallback_steps: Newton steps replaced by the damped fallback on the singularity.
+        escapes: Escapes from a singular stationary point (at most ``MAX_ESCAPES``).
+        violations: Joints outside their limits (only possible with limits="ignore").
+        q0: (4,) the initial guess as given [rad, m].
+    """
+
+    q: np.ndarray
+    success: bool
+    status: str
+    method: str
+    iterations: int
+    residuals: np.ndarray
+    position_errors: np.ndarray
+    yaw_errors: np.ndarray
+    branch: int | None
+    branch_label: str | None
+    fallback_steps: int
+    escapes: int
+    violations: tuple[str, ...]
+    q0: np.ndarray
+
+    @property
+    def residual(self) -> float:
+        """Final |e| [SI]."""
+        return float(self.residuals[-1])
+
+    @property
+    def convergence_order(self) -> float:
+        """Observed order of convergence (see :func:`convergence_order`); NaN if unknown."""
+        return convergence_order(self.residuals)
+
+
+@dataclass(frozen=True)
+class NumericalIKBatch:
+    """The outcome of :func:`solve_batch`, one entry a target (batch shape ``...``).
+
+    Attributes:
+        q: (..., 4) final joint values [rad, m]; always finite.
+        success: (...) the residual is within both tolerances.
+        status: (...) ``"converged"``, ``"max_iterations"`` or ``"stalled"``.
+        iterations: (...) steps tried.
+        position_error: (...) final |p - p_target| [m].
+        yaw_error: (...) final |wrap(yaw - yaw_target)| [rad].
+        fallback_steps: (...) Newton's damped fallback steps.
+        escapes: (...) escapes from a singular stationary point.
+    """
+
+    q: np.ndarray
+    success: np.ndarray
+    status: np.ndarray
+    iterations: np.ndarray
+    position_error: np.ndarray
+    yaw_error: np.ndarray
+    fallback_steps: np.ndarray
+    escapes: np.ndarray
+
+
+def convergence_order(residuals: np.ndarray, floor: float = ORDER_FLOOR) -> float:
+    """Order p of convergence observed in a residual history, e_{k+1} ~ C e_k^p.
+
+    From the last three residuals above ``floor`` that strictly decrease:
+    p = log(e_{k+1} / e_k) / log(e_k / e_{k-1}). Quadratic convergence gives ~2,
+    linear ~1.
+
+    Args:
+        residuals: (k + 1,) residual norms, the start first [any unit].
+        floor: Residuals below this are rounding noise and ignored [same unit].
+
+    Returns:
+        The estimate, or NaN with fewer than three usable residuals.
+    """
+    e = np.asarray(residuals, dtype=float)
+    e = e[e > floor]
+    if e.size < 3 or not (e[-3] > e[-2] > e[-1]):
+        return math.nan
+    return float(np.log(e[-1] / e[-2]) / np.log(e[-2] / e[-3]))
+
+
+# ------------------------------------------------------------------ evaluators
+
+#: (q (N, 4), target indices (N,)) -> (e_task (N, 4), J_task (N, 4, 4), e_6 (N, 6),
+#: J_base (N, 6, 4)), unweighted SI.
+_Evaluator = Callable[[np.ndarray, np.ndarray],
+                      tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _pinocchio_evaluator(robot: Robot, pose: np.ndarray) -> _Evaluator:
+    """Residuals and Jacobians from Pinocchio, one target ``pose`` (x, y, z, yaw)."""
+    import pinocchio as pin
+
+    R_target = matrix_from_pose(pose)[:3, :3]
+
+    def evaluate(q: np.ndarray, idx: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n = q.shape[0]
+        e4, e6 = np.empty((n, 4)), np.empty((n, 6))
+        J6 = robot.jacobian(q)
+        for k in range(n):
+            T = robot.tool_pose(q[k])
+            e4[k, :3] = e6[k, :3] = T[:3, 3] - pose[:3]
+            e4[k, 3] = wrap_angle(math.atan2(T[1, 0], T[0, 0]) - pose[3])
+            e6[k, 3:] = pin.log3(T[:3, :3] @ R_target.T)
+        return e4, J6[:, TASK_ROWS], e6, J6
+
+    return evaluate
+
+
+def _closed_form_evaluator(g: ScaraGeometry, poses: np.ndarray) -> _Evaluator:
+    """Residuals and Jacobians from the closed forms, targets ``poses`` (N, 4).
+
+    The closed-form tool z axis is exactly straight down, so log3(R R_target^T) is
+    (0, 0, wrap(yaw - yaw_target)): the 6-vector needs no matrix logarithm.
+    """
+
+    def evaluate(q: np.ndarray, idx: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        T = forward_kinematics(q, g)
+        e4 = np.empty((q.shape[0], 4))
+        e4[:, :3] = T[:, :3, 3] - poses[idx, :3]
+        e4[:, 3] = wrap_angle(np.arctan2(T[:, 1, 0], T[:, 0, 0]) - poses[idx, 3])
+        e6 = np.zeros((q.shape[0], 6))
+        e6[:, :3], e6[:, 5] = e4[:, :3], e4[:, 3]
+        J6 = geometric_jacobian(q, g)
+        return e4, J6[:, TASK_ROWS], e6, J6
+
+    return evaluate
+
+
+# ------------------------------------------------------------------ the iteration
+
+
+def _project(q: np.ndarray, g: ScaraGeometry, limits: str) -> np.ndarray:
+    """Wrap the revolute angles (into the limits where a 2 pi shift helps); clamp."""
+    out = q.copy()
+    out[..., :3] = wrap_angle(q[..., :3])
+    if any(lo > -math.pi or hi < math.pi for lo, hi in zip(g.lower[:3], g.upper[:3],
+                                                            strict=True)):
+        out[..., :3] = _fit_revolute_limits(out[..., :3], g)  # narrower than a turn
+    if limits == "clamp":
+        out = np.clip(out, np.array(g.lower), np.array(g.upper))
+    return out
+
+
+def _joint_step(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Largest joint motion from a to b (angles wrapped) [rad or m], per row."""
+    d = b - a
+    d[..., :3] = wrap_angle(d[..., :3])
+    return np.abs(d).max(axis=-1)
+
+
+def _damped_step(J: np.ndarray, e: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """-(J^T J + lam I)^-1 J^T e, per row; lam (N,) > 0 (or J^T J regular)."""
+    JT = np.swapaxes(J, -1, -2)
+    A = JT @ J + lam[:, None, None] * np.eye(J.shape[-1])
+    return -np.linalg.solve(A, (JT @ e[..., None]))[..., 0]
+
+
+def _converged(e4: np.ndarray, tol_position: float, tol_yaw: float) -> np.ndarray:
+    return (np.linalg.norm(e4[:, :3], axis=-1) <= tol_position) & (np.abs(e4[:, 3]) <= tol_yaw)
+
+
+@dataclass
+class _Run:
+    q: np.ndarray
+    e4: np.ndarray
+    status: np.ndarray
+    iterations: np.ndarray
+    fallbacks: np.ndarray
+    escapes: np.ndarray
+    history: list[list[np.ndarray]]
+
+
+def _free_columns(q: np.ndarray, h: np.ndarray, g: ScaraGeometry) -> np.ndarray:
+    """(N, 4) mask: joints not at a limit that the step ``h`` would push them beyond."""
+    at_lower = (q <= np.array(g.lower)) & (h < 0.0)
+    at_upper = (q >= np.array(g.upper)) & (h > 0.0)
+    return ~(at_lower | at_upper)
+
+
+def _iterate(evaluate: _Evaluator, q0: np.ndarray, method: str, g: ScaraGeometry,
+             tol_position: float, tol_yaw: float, max_iterations: int, limits: str,
+             position_weight: float, record: bool) -> _Run:
+    """Run one method on N targets at once; rows stop independently."""
+    n = q0.shape[0]
+    w4 = np.array([position_weight] * 3 + [1.0])
+    w6 = np.array([position_weight] * 3 + [1.0] * 3)
+    q = _project(q0, g, limits)
+    everyone = np.arange(n)
+    e4, J4, e6, J6 = evaluate(q, everyone)
+    status = np.full(n, _RUNNING, dtype=object)
+    status[_converged(e4, tol_position, tol_yaw)] = _CONVERGED
+    iterations = np.zeros(n, dtype=int)
+    fallbacks = np.zeros(n, dtype=int)
+    escapes = np.zeros(n, dtype=int)
+    mu = np.full(n, DLS_MU0)
+    history: list[list[np.ndarray]] = [[e4[k].copy()] for k in range(n)] if record else []
+    for _ in range(max_iterations):
+        act = np.flatnonzero(status == _RUNNING)
+        if act.size == 0:
+            break
+        qa = q[act]
+        ea, Ja = e4[act] * w4, J4[act] * w4[:, None]  # weighted residual and Jacobian
+        t2 = qa[:, 1] + g.theta_offsets[1]
+        singular = np.abs(np.sin(t2)) < SINGULAR_TOL
+        if method == "newton":
+            h = np.empty_like(qa)
+            regular = ~singular
+            if regular.any():
+                h[regular] = -np.linalg.solve(Ja[regular], ea[regular][..., None])[..., 0]
+            if singular.any():
+                h[singular] = _damped_step(Ja[singular], ea[singular],
+                                           np.full(int(singular.sum()), NEWTON_FALLBACK_DAMPING))
+                fallbacks[act[singular]] += 1
+        elif method == "pinv":
+            Jw = J6[act] * w6[:, None]
+            h = -(np.linalg.pinv(Jw, rcond=PINV_RCOND) @ (e6[act] * w6)[..., None])[..., 0]
+        else:
+            lam = mu[act] * np.linalg.norm(ea, axis=-1)
+            h = _damped_step(Ja, ea, lam)
+            if limits == "clamp":
+                # Bounded Levenberg-Marquardt: a joint held at a limit by the step drops
+                # out of it, so the model's predicted decrease is one the step can make.
+                free = _free_columns(qa, h, g)
+                if not free.all():
+                    Ja = Ja * free[:, None, :]
+                    h = _damped_step(Ja, ea, lam) * free
+        q_new = _project(qa + h, g, limits)
+        stuck = _joint_step(qa, q_new) <= STALL_STEP
+        gradient = np.linalg.norm((np.swapaxes(Ja, -1, -2) @ ea[..., None])[..., 0], axis=-1)
+        scale = np.linalg.norm(Ja, axis=(-2, -1)) * np.linalg.norm(ea, axis=-1)
+        stationary = stuck | (gradient <= STATIONARY_RTOL * scale)
+        escape = stationary & singular & (escapes[act] < MAX_ESCAPES)
+        if escape.any():
+            # theta2 towards +pi/2 and theta3 back by as much: the yaw stays.
+            move = SINGULAR_ESCAPE * np.where(np.cos(t2[escape]) >= 0.0, 1.0, -1.0)
+            q_esc = qa[escape].copy()
+            q_esc[:, 1] += move
+            q_esc[:, 2] -= move
+            q_new[escape] = _project(q_esc, g, limits)
+            stuck[escape] = False
+            escapes[act[escape]] += 1
+        iterations[act] += 1
+        e4n, J4n, e6n, J6n = evaluate(q_new, act)
+        if method == "dls":
+            cost = np.sum(ea * ea, axis=-1)
+            predicted = cost - np.sum((ea + (Ja @ h[..., None])[..., 0]) ** 2, axis=-1)
+            actual = cost - np.sum((e4n * w4) ** 2, axis=-1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rho = np.where(predicted > 0.0, actual / predicted, -np.inf)
+            accept = (rho > DLS_ACCEPT) | escape
+            mu[act] = np.clip(np.where(rho > 0.75, mu[act] / 4.0,
+                                       np.where(rho < 0.25, mu[act] * 4.0, mu[act])),
+                              DLS_MU_MIN, DLS_MU_MAX)
+        else:
+            accept = np.ones(act.size, dtype=bool)
+        stalled = stuck & ~escape
+        accept &= ~stalled
+        idx = act[accept]
+        q[idx], e4[idx], J4[idx], e6[idx], J6[idx] = (q_new[accept], e4n[accept], J4n[accept],
+                                                      e6n[accept], J6n[accept])
+        if record:
+            for k in idx:
+                history[k].append(e4[k].copy())
+        status[idx[_converged(e4[idx], tol_position, tol_yaw)]] = _CONVERGED
+        status[act[stalled]] = _STALLED
+    status[status == _RUNNING] = _MAX_ITERATIONS
+    return _Run(q=q, e4=e4, status=status, iterations=iterations, fallbacks=fallbacks,
+                escapes=escapes, history=history)
+
+
+# ------------------------------------------------------------------ public API
+
+
+def _check_options(method: str, tol_position: float, tol_yaw: float, max_iterations: int,
+                   limits: str, position_weight: float) -> tuple[float, float, int, float]:
+    if method not in METHODS:
+        raise InputError("method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+    if limits not in ("clamp", "ignore"):
+        raise InputError("limits", f"must be 'clamp' or 'ignore', got {limits!r}")
+    tols = []
+    for name, value in (("tol_position", tol_position), ("tol_yaw", tol_yaw),
+                        ("position_weight", position_weight)):
+        v = float(as_finite(name, value, ()))
+        if v <= 0.0:
+            raise InputError(name, f"must be positive, got {v!r}")
+        tols.append(v)
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
+        raise InputError("max_iterations", f"must be an integer, got {max_iterations!r}")
+    if max_iterations < 1:
+        raise InputError("max_iterations", f"must be at least 1, got {max_iterations}")
+    return tols[0], tols[1], int(max_iterations), tols[2]
+
+
+def _target_pose(target: object) -> np.ndarray:
+    array = as_finite("target", target, ())
+    if array.shape == (4, 4):
+        return pose_from_matrix(array)
+    if array.shape == (4,):
+        return array
+    raise InputError("target", f"must have shape (4,) or (4, 4), got {array.shape}")
+
+
+def analytic_branch(q: np.ndarray, pose: np.ndarray, geometry: ScaraGeometry | None = None,
+                    tol: float = BRANCH_TOL) -> tuple[int | None, str | None]:
+    """Which analytic IK solution of ``pose`` a configuration equals.
+
+    Args:
+        q: (4,) joint values [rad, m].
+        pose: (4,) target (x, y, z [m], yaw [rad]).
+        geometry: The SCARA's lengths; None for the report's.
+        tol: Largest wrapped joint difference [rad, m].
+
+    Returns:
+        (branch, label) of the nearest analytic solution within ``tol``, where branch
+        is +1 (theta2 >= 0) or -1, else (None, None), also when the target is
+        outside the annulus.
+    """
+    g = geometry or default_geometry()
+    try:
+        solutions = inverse_kinematics(pose, g)
+    except UnreachableError:
+        return None, None
+    distances = [float(_joint_step(s.q, np.asarray(q, dtype=float))) for s in solutions]
+    best = int(np.argmin(distances))
+    if distances[best] > tol:
+        return None, None
+    return solutions[best].branch, solutions[best].label
+
+
+_ROBOT: list[Robot] = []
+
+
+def _default_robot() -> Robot:
+    if not _ROBOT:
+        from scara.model import Robot
+
+        _ROBOT.append(Robot())
+    return _ROBOT[0]
+
+
+def solve(target: object, q0: object = None, method: Method | str = "dls", *,
+          robot: Robot | None = None, tol_position: float = DEFAULT_TOL_POSITION,
+          tol_yaw: float = DEFAULT_TOL_YAW, max_iterations: int = DEFAULT_MAX_ITERATIONS,
+          limits: Limits | str = "clamp", position_weight: float = 1.0) -> NumericalIKResult:
+    """Numerical IK of one target on Pinocchio's FK and Jacobian.
+
+    Args:
+        target: (4,) pose (x, y, z [m], yaw [rad]) or (4, 4) T_base_tool [m] with the
+            tool z axis straight down.
+        q0: (4,) initial guess [rad, rad, rad, m]; None for zeros (the report's start).
+            With limits="clamp" it is first projected onto the limits.
+        method: ``"newton"``, ``"pinv"`` or ``"dls"`` (see the module docstring).
+        robot: The Pinocchio model; None for the report's SCARA.
+        tol_position: Success when |p - p_target| <= this [m].
+        tol_yaw: ... and |wrap(yaw - yaw_target)| <= this [rad].
+        max_iterations: Most steps tried (>= 1).
+        limits: ``"clamp"`` projects every iterate onto the joint limits; ``"ignore"``
+            only wraps the revolute angles.
+        position_weight: Weight of the position rows of the residual in the steps
+            [1/m per 1/rad]; 1 is SI, 1000 the report's mm (module docstring).
+
+    Returns:
+        The result; never raises on a target it cannot reach (success = False).
+
+    Raises:
+        InputError: A non-finite or misshapen target or q0, an unknown method or
+            limits, a non-positive tolerance or iteration cap.
+        OrientationError: A (4, 4) target whose tool z axis is not straight down.
+    """
+    tol_p, tol_y, cap, weight = _check_options(method, tol_position, tol_yaw, max_iterations,
+                                               limits, position_weight)
+    pose = _target_pose(target)
+    start = np.zeros(4) if q0 is None else as_finite("q0", q0, (4,))
+    if start.shape != (4,):
+        raise InputError("q0", f"must have shape (4,), got {start.shape}")
+    robot = robot or _default_robot()
+    g = scara_geometry(robot.params)
+    run = _iterate(_pinocchio_evaluator(robot, pose), start[None, :].copy(), method, g,
+                   tol_p, tol_y, cap, limits, weight, record=True)
+    history = np.array(run.history[0])
+    q = run.q[0].copy()
+    success = run.status[0] == _CONVERGED
+    branch, label = analytic_branch(q, pose, g) if success else (None, None)
+    violations = tuple(name for name, v, lo, hi in zip(g.names, q, g.lower, g.upper, strict=True)
+                       if not lo <= v <= hi)
+    return NumericalIKResult(
+        q=q, success=bool(success), status=str(run.status[0]), method=method,
+        iterations=int(run.iterations[0]),
+        residuals=np.linalg.norm(history, axis=-1),
+        position_errors=np.linalg.norm(history[:, :3], axis=-1),
+        yaw_errors=np.abs(history[:, 3]),
+        branch=branch, branch_label=label, fallback_steps=int(run.fallbacks[0]),
+        escapes=int(run.escapes[0]), violations=violations, q0=start.copy(),
+    )
+
+
+def solve_batch(targets: object, q0: object = None, method: Method | str = "dls", *,
+                geometry: ScaraGeometry | None = None,
+                tol_position: float = DEFAULT_TOL_POSITION, tol_yaw: float = DEFAULT_TOL_YAW,
+                max_iterations: int = DEFAULT_MAX_ITERATIONS,
+                limits: Limits | str = "clamp", position_weight: float = 1.0) -> NumericalIKBatch:
+    """Numerical IK of many targets at once, vectorised, on the closed forms.
+
+    The iteration is :func:`solve`'s (same method, safeguards and options); only FK
+    and the Jacobian come from :mod:`scara.kinematics` and :mod:`scara.jacobian`.
+
+    Args:
+        targets: (..., 4) poses (x, y, z [m], yaw [rad]).
+        q0: (..., 4) or (4,) initial guesses [rad, m], broadcast against the targets;
+            None for zeros.
+        method: ``"newton"``, ``"pinv"`` or ``"dls"``.
+        geometry: The SCARA's lengths and limits; None for the report's.
+        tol_position: Success when |p - p_target| <= this [m].
+        tol_yaw: ... and |wrap(yaw - yaw_target)| <= this [rad].
+        max_iterations: Most steps tried per target (>= 1).
+        limits: ``"clamp"`` or ``"ignore"``, as for :func:`solve`.
+        position_weight: As for :func:`solve`.
+
+    Returns:
+        One entry a target, with the batch shape of ``targets``.
+
+    Raises:
+        InputError: Non-finite or misshapen inputs, or a bad option.
+    """
+    tol_p, tol_y, cap, weight = _check_options(method, tol_position, tol_yaw, max_iterations,
+                                               limits, position_weight)
+    g = geometry or default_geometry()
+    poses = as_finite("targets", targets, (4,))
+    start = np.zeros(4) if q0 is None else as_finite("q0", q0, (4,))
+    try:
+        start = np.broadcast_to(start, poses.shape)
+    except ValueError as e:
+        raise InputError("q0", f"shape {start.shape} does not broadcast with the targets' "
+                         f"{poses.shape}") from e
+    batch = poses.shape[:-1]
+    flat_poses = poses.reshape(-1, 4)
+    run = _iterate(_closed_form_evaluator(g, flat_poses), start.reshape(-1, 4).copy(), method,
+                   g, tol_p, tol_y, cap, limits, weight, record=False)
+    return NumericalIKBatch(
+        q=run.q.reshape(*batch, 4),
+        success=(run.status == _CONVERGED).reshape(batch),
+        status=run.status.astype(str).reshape(batch),
+        iterations=run.iterations.reshape(batch),
+        position_error=np.linalg.norm(run.e4[:, :3], axis=-1).reshape(batch),
+        yaw_error=np.abs(run.e4[:, 3]).reshape(batch),
+        fallback_steps=run.fallbacks.reshape(batch),
+        escapes=run.escapes.reshape(batch),
+    )
