@@ -152,7 +152,9 @@ def default_geometry() -> ScaraGeometry:
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
     """Wrap angles [rad] into (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    # np.mod(-4e-16, 2 pi) rounds to 2 pi, which would give -pi: fold that onto pi.
+    return np.where(wrapped <= -np.pi, np.pi, wrapped)[()]
 
 
 def as_finite(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:

@@ -331,3 +331,22 @@ def test_narrow_revolute_limits_shift_by_two_pi(geometry):
     np.testing.assert_allclose(best.q[[0, 2]], q[[0, 2]] + 2 * math.pi, atol=1e-12)
     assert best.within_limits
     np.testing.assert_allclose(forward_kinematics(best.q), forward_kinematics(q), atol=1e-12)
+
+
+def test_wrap_angle_never_returns_minus_pi():
+    """np.mod(-4.4e-16, 2 pi) rounds to 2 pi; wrap_angle must still land in (-pi, pi].
+    The angle below is t3 of IK(FK(-2, 0.5, -3.1415926535897927, 0.25)), where it
+    happened (found by hypothesis)."""
+    tricky = np.float64(3.1415926535897936)
+    assert np.pi - tricky == -4.440892098500626e-16
+    assert np.mod(np.pi - tricky, 2 * np.pi) == 2 * np.pi  # the rounding
+    assert wrap_angle(tricky) == np.pi
+    q = np.array([-2.0, 0.5, -3.1415926535897927, 0.25])
+    for sol in inverse_kinematics(forward_kinematics(q)):
+        assert np.all(sol.q[:3] > -math.pi) and np.all(sol.q[:3] <= math.pi)
+    values = np.concatenate([np.linspace(-20, 20, 100_001), np.pi + np.arange(-4, 5) * 4e-16,
+                             -np.pi + np.arange(-4, 5) * 4e-16])
+    wrapped = wrap_angle(values)
+    assert np.all(wrapped > -np.pi) and np.all(wrapped <= np.pi)
+    np.testing.assert_allclose(np.cos(wrapped), np.cos(values), atol=1e-12)
+    assert isinstance(wrap_angle(0.5), float)  # a scalar stays a scalar
