@@ -329,11 +329,21 @@ class _Run:
     history: list[list[np.ndarray]]
 
 
+def _bounded(g: ScaraGeometry) -> np.ndarray:
+    """(4,) joints whose limits bind.
+
+    The prismatic joint, and revolute joints whose range is narrower than a full turn
+    (a full turn is wrapped: it has no edge).
+    """
+    span = np.array(g.upper) - np.array(g.lower)
+    return np.array([s < 2.0 * math.pi for s in span[:3]] + [True])
+
+
 def _free_columns(q: np.ndarray, h: np.ndarray, g: ScaraGeometry) -> np.ndarray:
-    """(N, 4) mask: joints not at a limit that the step ``h`` would push them beyond."""
+    """(N, 4) mask: joints not at a binding limit that the step ``h`` pushes beyond."""
     at_lower = (q <= np.array(g.lower)) & (h < 0.0)
     at_upper = (q >= np.array(g.upper)) & (h > 0.0)
-    return ~(at_lower | at_upper)
+    return ~((at_lower | at_upper) & _bounded(g))
 
 
 def _iterate(evaluate: _Evaluator, q0: np.ndarray, method: str, g: ScaraGeometry,
