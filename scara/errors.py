@@ -122,3 +122,20 @@ class OrientationError(ScaraError, ValueError):
             f"straight down (a SCARA reaches only tool z = -z_base, tolerance {tolerance:.1g} rad)"
         )
         super().__init__(msg)
+
+
+class MissingDependencyError(ScaraError, ImportError):
+    """An optional dependency needed for a feature is not installed.
+
+    Attributes:
+        package: The missing import, e.g. ``matplotlib``.
+        extra: The scara extra that installs it, e.g. ``plot``.
+        purpose: What needed it.
+    """
+
+    def __init__(self, package: str, extra: str, purpose: str) -> None:
+        self.package = package
+        self.extra = extra
+        self.purpose = purpose
+        super().__init__(f"{purpose} needs {package}, which is not installed: "
+                         f"pip install 'scara[{extra}]'")
