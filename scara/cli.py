@@ -284,6 +284,7 @@ def _add_ik(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
                        "--backend chooses the FK that checks each solution.")
     p.add_argument("target", nargs="*", metavar="X", help="X Y Z (mm) YAW (rad or deg)")
     p.add_argument("--matrix", nargs=16, metavar="T", help="T_base_tool, 16 numbers row by row")
+    _add_ik_numerical_options(p)  # issue 3: --method newton|pinv|dls, --q0, ...
     p.set_defaults(func=_run_ik)
 
 
@@ -308,6 +309,10 @@ def _run_ik(args: argparse.Namespace) -> int:
     else:
         x, y, z, yaw = parse_numbers(["x", "y", "z", "yaw"], args.target)
         target = np.array([x / MM_PER_M, y / MM_PER_M, z / MM_PER_M, angle_in(args, yaw)])
+    if args.method != "analytic":  # issue 3
+        return _run_ik_numerical(args, params, target)
+    if args.q0 is not None:
+        raise UsageError("--q0 is the initial guess of --method newton, pinv or dls")
     d4_range = geometry.d4_limits if args.strict else None
     solutions = inverse_kinematics(target, geometry, d4_range=d4_range)
     T_target = matrix_from_pose(target) if target.shape == (4,) else target
@@ -406,12 +411,327 @@ def _run_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ issue 3: numerical IK,
+# Jacobians, workspace
+
+
+def _positive(text: str) -> float:
+    """Parse a positive finite number (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive finite number")
+    return value
+
+
+def _count(text: str) -> int:
+    """Parse a positive integer (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not a positive integer")
+    return value
+
+
+def _add_ik_numerical_options(p: argparse.ArgumentParser) -> None:
+    from scara.numerical_ik import DEFAULT_MAX_ITERATIONS, DEFAULT_TOL_POSITION, DEFAULT_TOL_YAW
+
+    group = p.add_argument_group(
+        "numerical IK (report 6.4)",
+        "--method newton|pinv|dls solves numerically on Pinocchio's FK and Jacobian from "
+        "--q0 and prints one solution, the analytic branch it equals and the residual per "
+        "step. Joint limits: --strict clamps every iterate onto them; otherwise only the "
+        "revolute angles are wrapped and a solution outside the limits is flagged. Exit "
+        "status 1 when it does not converge.")
+    group.add_argument("--method", choices=("analytic", "newton", "pinv", "dls"),
+                       default="analytic",
+                       help="analytic (both branches, default), newton (Newton-Raphson), "
+                       "pinv (pseudo-inverse, Gauss-Newton), dls (damped least squares)")
+    group.add_argument("--q0", nargs=4, metavar="Q",
+                       help="initial guess THETA1 THETA2 THETA3 (rad or deg) D4 (mm); "
+                       "default 0 0 0 0 (the report's)")
+    group.add_argument("--tol-position", type=_positive, default=DEFAULT_TOL_POSITION * MM_PER_M,
+                       metavar="MM", help="position tolerance in mm (default "
+                       f"{DEFAULT_TOL_POSITION * MM_PER_M:g})")
+    group.add_argument("--tol-yaw", type=_positive, default=DEFAULT_TOL_YAW, metavar="RAD",
+                       help=f"yaw tolerance in rad (default {DEFAULT_TOL_YAW:g})")
+    group.add_argument("--max-iterations", type=_count, default=DEFAULT_MAX_ITERATIONS,
+                       metavar="N", help=f"iteration cap (default {DEFAULT_MAX_ITERATIONS})")
+    group.add_argument("--position-weight", type=_positive, default=1.0, metavar="W",
+                       help="weight of the position residual in the steps: 1 (default) "
+                       "weighs 1 m like 1 rad; 1000 weighs 1 mm like 1 rad, as the report's "
+                       "toolbox model in mm did")
+
+
+#: The text output of a numerical solve lists at most this many residuals (--json: all).
+_RESIDUALS_SHOWN = 12
+
+
+def _run_ik_numerical(args: argparse.Namespace, params: RobotParams, target: np.ndarray
+                      ) -> int:
+    from scara.kinematics import forward_kinematics, matrix_from_pose, scara_geometry
+    from scara.model import Robot
+    from scara.numerical_ik import METHOD_NAMES, solve
+
+    names = [j.name for j in params.moving_joints]
+    q0 = (np.zeros(params.nq) if args.q0 is None
+          else q_in(args, params, parse_numbers([f"q0 {n}" for n in names], args.q0)))
+    robot = Robot(params)
+    result = solve(target, q0, args.method, robot=robot, tol_position=args.tol_position / MM_PER_M,
+                   tol_yaw=args.tol_yaw, max_iterations=args.max_iterations,
+                   limits="clamp" if args.strict else "ignore",
+                   position_weight=args.position_weight)
+    T_target = matrix_from_pose(target) if target.shape == (4,) else target
+    T = (robot.tool_pose(result.q) if args.backend == "pinocchio"
+         else forward_kinematics(result.q, scara_geometry(params)))
+    check_mm = float(np.linalg.norm(T[:3, 3] - T_target[:3, 3])) * MM_PER_M
+    for v in result.violations:
+        warn(args, f"the solution is outside the limits of {v}")
+    if not result.success:
+        warn(args, f"{args.method} did not converge ({result.status.replace('_', ' ')} after "
+             f"{result.iterations} iterations); final |p - p_target| = "
+             f"{result.position_errors[-1] * MM_PER_M:.3g} mm")
+    order = result.convergence_order
+    if args.json:
+        emit_json({
+            "units": {"length": "mm", "angle": angle_unit(args),
+                      "residuals": "SI 2-norm of (dp [m], dyaw [rad])"},
+            "method": args.method, "method_name": METHOD_NAMES[args.method],
+            "target": {"T_base_tool": pose_mm(T_target).tolist()},
+            "q0": q_out(args, params, q0), "q_units": q_units(args, params),
+            "q": q_out(args, params, result.q), "success": result.success,
+            "status": result.status, "iterations": result.iterations,
+            "branch": result.branch, "branch_label": result.branch_label,
+            "fallback_steps": result.fallback_steps, "escapes": result.escapes,
+            "violations": list(result.violations),
+            "residuals": result.residuals.tolist(),
+            "position_errors_mm": (result.position_errors * MM_PER_M).tolist(),
+            "yaw_errors_rad": result.yaw_errors.tolist(),
+            "convergence_order": order if math.isfinite(order) else None,
+            "check_backend": args.backend, "position_error_mm": check_mm,
+        })
+        return 0 if result.success else 1
+    p = args.precision
+    au = angle_unit(args)
+    x, y, z = T_target[:3, 3] * MM_PER_M
+    yaw = math.atan2(T_target[1, 0], T_target[0, 0])
+    start = ", ".join(f"{v:.{p}f} {u}" for v, u in
+                      zip(q_out(args, params, q0), q_units(args, params), strict=True))
+    print(f"target: x = {x:.{p}f} mm, y = {y:.{p}f} mm, z = {z:.{p}f} mm, "
+          f"yaw = {angle_out(args, yaw):.{p}f} {au}")
+    print(f"method: {METHOD_NAMES[args.method]} on Pinocchio's FK and Jacobian, "
+          f"from q0 = ({start})")
+    header = ["solution", *(f"{j.name} ({u})" for j, u in
+                            zip(params.moving_joints, q_units(args, params), strict=True)),
+              "branch", "flags"]
+    flags = [f for f in (
+        "" if result.success else "NOT CONVERGED",
+        f"outside limits: {', '.join(result.violations)}" if result.violations else "",
+        f"{result.fallback_steps} singular fallback step(s)" if result.fallback_steps else "",
+        "escaped a singular stationary point" if result.escapes else "") if f]
+    branch = ("none" if result.branch is None else
+              "singular" if "singular" in (result.branch_label or "") else
+              "theta2 >= 0" if result.branch > 0 else "theta2 < 0")
+    print(format_table(header, [[args.method, *(f"{v:.{p}f}" for v in q_out(args, params,
+                                                                          result.q)),
+                                 branch, "; ".join(flags) or "ok"]]))
+    print(f"{result.status.replace('_', ' ')} after {result.iterations} iterations; final "
+          f"|p - p_target| = {result.position_errors[-1] * MM_PER_M:.2e} mm, |yaw error| = "
+          f"{result.yaw_errors[-1]:.2e} rad; observed convergence order "
+          + (f"{order:.2f}" if math.isfinite(order) and result.success else "n/a"))
+    shown_steps = [f"{e:.1e}" for e in result.residuals]
+    if len(shown_steps) > _RESIDUALS_SHOWN:
+        half = _RESIDUALS_SHOWN // 2
+        shown_steps = [*shown_steps[:half], f"... ({len(shown_steps) - 2 * half} more) ...",
+                       *shown_steps[-half:]]
+    print("residual |e| per accepted step (SI, m and rad): " + " ".join(shown_steps))
+    print(f"check: |FK(q) - target| = {check_mm:.2e} mm ({args.backend} FK)")
+    return 0 if result.success else 1
+
+
+#: Row and column labels of the printed Jacobians.
+_TWIST_ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
+def _jacobian_units(params: RobotParams, si: bool) -> tuple[list[str], list[str], np.ndarray]:
+    """Row labels, column labels and the (6, nq) factor from SI to the shown units."""
+    length = "m" if si else "mm"
+    rows = [f"{r} ({length}/s)" for r in _TWIST_ROWS[:3]] + [f"{r} (rad/s)"
+                                                              for r in _TWIST_ROWS[3:]]
+    columns, scale = [], np.ones((6, params.nq))
+    for k, j in enumerate(params.moving_joints):
+        prismatic = j.type == "prismatic"
+        columns.append(f"{j.name} (per {length}/s)" if prismatic else f"{j.name} (per rad/s)")
+        if not si:
+            # revolute: m/rad -> mm/rad on the linear rows; prismatic: rad/m -> rad/mm
+            if prismatic:
+                scale[3:, k] = 1.0 / MM_PER_M
+            else:
+                scale[:3, k] = MM_PER_M
+    return rows, columns, scale
+
+
+def _add_jac(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("jac", parents=[parents["params"], parents["deg"], parents["out"],
+                                       parents["backend"]],
+                       help="Jacobian, determinant, manipulability and singularity at q",
+                       description="Print the 6x4 geometric Jacobian of the tool origin (the "
+                       "report's ^0J, section 6.2: base axes, Pinocchio's LOCAL_WORLD_ALIGNED; "
+                       "or --reference local for the tool's own axes), then det of the 4x4 "
+                       "task Jacobian (rows x, y, z, yaw; report 6.3), Yoshikawa's "
+                       "manipulability on the translational rows, the condition number of the "
+                       "planar block, whether the arm is singular and which direction it "
+                       "loses. Units mm and rad (per rad/s and mm/s of joint rate; per rad "
+                       "also with --deg) unless --si.")
+    p.add_argument("q", nargs="*", metavar="Q",
+                   help="THETA1 THETA2 THETA3 (rad, or deg with --deg) D4 (mm)")
+    p.add_argument("--reference", choices=("world_aligned", "local"), default="world_aligned",
+                   help="axes of the twist: world_aligned = base axes (J_base, default), "
+                   "local = tool axes (J_tool)")
+    p.add_argument("--si", action="store_true", help="J and det in SI (m, rad), not mm")
+    p.set_defaults(func=_run_jac)
+
+
+def _run_jac(args: argparse.Namespace) -> int:
+    from scara.jacobian import TASK_ROWS, geometric_jacobian, singularity, tool_jacobian
+    from scara.kinematics import scara_geometry
+
+    params = load(args)
+    names = [j.name for j in params.moving_joints]
+    q = q_in(args, params, parse_numbers(names, args.q))
+    geometry = scara_geometry(params)
+    if args.backend == "pinocchio":
+        from scara.model import Robot
+
+        J = Robot(params).jacobian(q, reference=args.reference)
+    else:
+        J = (geometric_jacobian if args.reference == "world_aligned" else tool_jacobian)(
+            q, geometry)
+    s = singularity(q, geometry)
+    rows, columns, scale = _jacobian_units(params, args.si)
+    area = "m^2" if args.si else "mm^2"
+    area_scale = 1.0 if args.si else MM_PER_M**2
+    shown = J * scale
+    name = "J_base" if args.reference == "world_aligned" else "J_tool"
+    axes = ("base axes (LOCAL_WORLD_ALIGNED; the report's ^0J)" if args.reference ==
+            "world_aligned" else "tool axes (LOCAL)")
+    direction = None if s.lost_direction is None else s.lost_direction.tolist()
+    if args.json:
+        length = "m" if args.si else "mm"
+        emit_json({
+            "units": {"length": length, "angle": angle_unit(args),
+                      "J": f"rows v [{length}/s], w [rad/s] per unit joint rate [rad/s or "
+                      f"{length}/s]",
+                      "det": area, "manipulability": area,
+                      "condition_number": "1 (null: infinite)"},
+            "backend": args.backend, "reference": args.reference, "frame": params.tool_frame,
+            "q": q_out(args, params, q), "q_units": q_units(args, params),
+            "rows": rows, "columns": columns, name: shown.tolist(),
+            "J_task": shown[list(TASK_ROWS)].tolist() if args.reference == "world_aligned"
+            else None,
+            "det": s.det * area_scale, "manipulability": s.manipulability * area_scale,
+            "condition_number": s.condition_number if math.isfinite(s.condition_number)
+            else None,
+            "sin_theta2": s.sin_theta2, "singular": s.singular, "tolerance": s.tolerance,
+            "lost_direction": direction,
+        })
+        return 0
+    p = args.precision
+    at = ", ".join(f"{v:.{p}f} {u}" for v, u in
+                   zip(q_out(args, params, q), q_units(args, params), strict=True))
+    print(f"{name} of {params.tool_frame}'s origin in {axes}, {args.backend}, at q = ({at}):")
+    print(format_table(["", *columns], [[r, *(f"{round(v, p) + 0.0:.{p}f}" for v in row)]
+                                        for r, row in zip(rows, shown, strict=True)]))
+    a1a2 = geometry.a1 * geometry.a2 * area_scale
+    print(f"det J_task (rows x, y, z, yaw) = {s.det * area_scale:.{p}f} {area}  "
+          f"(= {a1a2:.6g} sin(theta2) {area}, report 6.3)")
+    print(f"manipulability sqrt(det(J_v J_v^T)), J_v = rows x, y, z: "
+          f"{s.manipulability * area_scale:.{p}f} {area}")
+    print("condition number of the planar block (rows x, y; joints 1, 2): "
+          + (f"{s.condition_number:.{p}f}" if math.isfinite(s.condition_number) else "inf"))
+    if s.singular and direction is not None:
+        d = ", ".join(f"{v + 0.0:.{p}f}" for v in direction)
+        print(f"singular: yes (|sin theta2| = {abs(s.sin_theta2):.3g} < {s.tolerance:g}); "
+              f"lost direction (base axes): ({d}), radial: the tool cannot move along it")
+    else:
+        print(f"singular: no (|sin theta2| = {abs(s.sin_theta2):.3g} >= {s.tolerance:g})")
+    return 0
+
+
+def _add_workspace(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
+    from scara.workspace import MAX_RESOLUTION, MIN_RESOLUTION
+
+    p = sub.add_parser("workspace", parents=[parents["params"]],
+                       help="the reachable workspace under the joint limits (and a PNG)",
+                       description="Compute the reachable workspace under the parameter "
+                       "file's joint limits: the annulus of the top view per IK branch, the "
+                       "tool's z range, the areas reached; with --png draw it (top view "
+                       "shaded by manipulability with the singular circles, each branch "
+                       "alone, side view). Needs matplotlib for --png: pip install "
+                       "'scara[plot]'.")
+    p.add_argument("--png", type=Path, metavar="FILE", help="write the picture here")
+    p.add_argument("--resolution", type=int, default=501, metavar="N",
+                   help=f"grid cells a side, {MIN_RESOLUTION}..{MAX_RESOLUTION} (default 501)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary (mm)")
+    p.set_defaults(func=_run_workspace)
+
+
+def _run_workspace(args: argparse.Namespace) -> int:
+    from scara.workspace import BRANCHES, draw_workspace, workspace
+
+    params = load(args)
+    ws = workspace(params, resolution=args.resolution)
+    reach = []
+    for k in (0, 1):
+        radii = ws.r[ws.side_reachable[k]] * MM_PER_M
+        reach.append((float(radii.min()), float(radii.max())) if radii.size else None)
+    area = MM_PER_M**2
+    cell = (ws.x[1] - ws.x[0]) * MM_PER_M
+    plot = None
+    if args.png is not None:
+        plot = draw_workspace(ws, args.png)
+    if args.json:
+        emit_json({
+            "units": {"length": "mm", "area": "mm^2"}, "parameters": ws.source,
+            "r_min": ws.r_min * MM_PER_M, "r_max": ws.r_max * MM_PER_M,
+            "z_range": [z * MM_PER_M for z in ws.z_range],
+            "grid": {"cells": args.resolution, "cell": cell},
+            "area": {"either": ws.area() * area, "branch1": ws.area(0) * area,
+                     "branch2": ws.area(1) * area, "annulus": ws.annulus_area * area},
+            "radii": {"branch1": reach[0], "branch2": reach[1]},
+            "png": str(args.png) if args.png else None,
+        })
+        return 0
+    print(f"workspace of {ws.title}, joint limits from {ws.source}:")
+    print(f"  annulus {ws.r_min * MM_PER_M:.6g} mm <= r <= {ws.r_max * MM_PER_M:.6g} mm; "
+          f"singular circles r = {ws.r_min * MM_PER_M:.6g} mm (theta2 = pi) and "
+          f"r = {ws.r_max * MM_PER_M:.6g} mm (theta2 = 0)")
+    print(f"  tool z from {ws.z_range[0] * MM_PER_M:.6g} mm to {ws.z_range[1] * MM_PER_M:.6g} "
+          f"mm (d4 in [{ws.lower[3] * MM_PER_M:.6g}, {ws.upper[3] * MM_PER_M:.6g}] mm)")
+    for k, label in enumerate(BRANCHES):
+        span = reach[k]
+        radii = "nothing" if span is None else f"radii {span[0]:.4g} mm to {span[1]:.4g} mm"
+        print(f"  {label}: {radii}, area {ws.area(k) * area:,.0f} mm^2")
+    print(f"  either branch: area {ws.area() * area:,.0f} mm^2 on a {args.resolution} x "
+          f"{args.resolution} grid ({cell:.3g} mm cells); the full annulus "
+          f"pi (r_max^2 - r_min^2) = {ws.annulus_area * area:,.0f} mm^2")
+    if plot is not None:
+        print(f"wrote {plot.path}")
+    return 0
+
+
 #: Each command: a function that adds its subparser (and sets ``func``).
 COMMANDS: list[Callable[[Any, dict[str, argparse.ArgumentParser]], None]] = [
     _add_info,
     _add_fk,
     _add_ik,
     _add_urdf,
+    _add_jac,  # issue 3
+    _add_workspace,  # issue 3
 ]
 
 
