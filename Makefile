@@ -40,6 +40,12 @@ test: install-test
 urdf: install
 	$(BIN)/scara urdf --out urdf/scara.urdf
 
+# issue 3: the report's Table 6, measured (about a minute), and the README's pictures
+.PHONY: ik-table
+ik-table: install-test
+	$(BIN)/python scripts/compare_ik.py --plot docs/img/ik_convergence.png
+	$(BIN)/scara workspace --png docs/img/workspace.png
+
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +

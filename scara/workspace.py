@@ -256,7 +256,7 @@ def draw_workspace(ws: Workspace, path: str | Path, dpi: float = 100.0) -> Works
     limits = ", ".join(f"q{i + 1} in [{lo:.4g}, {hi:.4g}] rad"
                        for i, (lo, hi) in enumerate(zip(ws.lower[:3], ws.upper[:3], strict=True)))
     fig.suptitle(f"{ws.title} workspace (white: not reachable); joint limits {limits}\n"
-                 f"(parameter file {Path(ws.source).name})", fontsize=10)
+                 f"(limits from {Path(ws.source).name})", fontsize=10)
     out = Path(path)
     try:
         fig.savefig(out, dpi=dpi)

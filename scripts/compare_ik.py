@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -48,6 +49,8 @@ from scara.numerical_ik import (
 )
 
 NEAR_SINGULAR = 1e-3  # [rad] the near-singular set has 0 < |theta2| <= this (issue 3)
+#: A solve whose observed order is below this converged linearly, not quadratically.
+LINEAR_ORDER = 1.5
 
 
 def random_guesses(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -92,14 +95,18 @@ def nearest_branch(targets: np.ndarray, q0: np.ndarray, joints: int) -> np.ndarr
     return np.where(dist[:, 0] <= dist[:, 1], 1, -1)
 
 
-def run_method(robot: Robot, method: str, targets: np.ndarray, q0: np.ndarray
-               ) -> tuple[list[NumericalIKResult], np.ndarray]:
-    results, seconds = [], np.empty(len(targets))
+def run_methods(robot: Robot, targets: np.ndarray, q0: np.ndarray
+                ) -> dict[str, tuple[list[NumericalIKResult], np.ndarray]]:
+    """Every method on every target, interleaved (target by target), so that a busy
+    machine slows all methods alike; wall-clock time of each solve [s]."""
+    out = {m: ([], np.empty(len(targets))) for m in METHODS}
     for k, (target, start) in enumerate(zip(targets, q0, strict=True)):
-        t0 = time.perf_counter()
-        results.append(solve(target, start, method, robot=robot))
-        seconds[k] = time.perf_counter() - t0
-    return results, seconds
+        for method in METHODS:
+            t0 = time.perf_counter()
+            result = solve(target, start, method, robot=robot)
+            out[method][1][k] = time.perf_counter() - t0
+            out[method][0].append(result)
+    return out
 
 
 def summarise(results: list[NumericalIKResult], seconds: np.ndarray,
@@ -117,6 +124,7 @@ def summarise(results: list[NumericalIKResult], seconds: np.ndarray,
         "p95_iterations": float(np.percentile(iterations[ok], 95)) if ok.any() else math.nan,
         "median_iterations_all": float(np.median(iterations)),
         "convergence_order": float(np.median(orders)) if orders.size else math.nan,
+        "linear_share": float((orders < LINEAR_ORDER).mean()) if orders.size else math.nan,
         "median_time_us": float(np.median(seconds) * 1e6),
         "safeguard_rate": float(safeguards.mean()),
         **{f"nearest_branch_rate_{j}_joints": float((branch[ok] == near[ok]).mean())
@@ -137,14 +145,26 @@ def run_batch(method: str, targets: np.ndarray, q0: np.ndarray) -> dict[str, flo
 
 
 def representative(results: dict[str, list[NumericalIKResult]]) -> int:
-    """Index of the first target every method solves in its median number of steps."""
-    medians = {m: np.median([r.iterations for r in rs if r.success]) for m, rs in results.items()}
+    """Index of a typical target: every method solves it, in close to its median number
+    of steps and with close to its median observed order."""
+    def median(values: list[float]) -> float:
+        finite = [v for v in values if math.isfinite(v)]
+        return float(np.median(finite)) if finite else math.nan
+
+    it = {m: median([r.iterations for r in rs if r.success]) for m, rs in results.items()}
+    order = {m: median([r.convergence_order for r in rs if r.success])
+             for m, rs in results.items()}
     n = len(next(iter(results.values())))
+    best, best_score = 0, math.inf
     for k in range(n):
-        if all(rs[k].success and abs(rs[k].iterations - medians[m]) <= 1
-               for m, rs in results.items()):
-            return k
-    return next((k for k in range(n) if all(rs[k].success for rs in results.values())), 0)
+        if not all(rs[k].success and math.isfinite(rs[k].convergence_order)
+                   for rs in results.values()):
+            continue
+        score = sum(abs(rs[k].iterations - it[m]) / it[m]
+                    + abs(rs[k].convergence_order - order[m]) for m, rs in results.items())
+        if score < best_score:
+            best, best_score = k, score
+    return best
 
 
 def plot(path: Path, histories: dict[str, dict[str, NumericalIKResult]]) -> None:
@@ -193,8 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     for set_name, (targets, q0) in sets.items():
         nearest = {j: nearest_branch(targets, q0, j) for j in (3, 2)}
         per_method = {}
+        runs = run_methods(robot, targets, q0)
         for method in METHODS:
-            results, seconds = run_method(robot, method, targets, q0)
+            results, seconds = runs[method]
             per_method[method] = results
             stats = summarise(results, seconds, nearest)
             batch = run_batch(method, targets, q0)
@@ -203,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append([set_name, method, f"{stats['success_rate']:.1%}",
                          f"{stats['median_iterations']:g}", f"{stats['p95_iterations']:g}",
                          f"{stats['convergence_order']:.2f}",
+                         f"{stats['linear_share']:.1%}",
                          f"{stats['median_time_us']:.0f}",
                          f"{stats['safeguard_rate']:.1%}",
                          f"{stats['nearest_branch_rate_3_joints']:.1%}",
@@ -213,15 +235,17 @@ def main(argv: list[str] | None = None) -> int:
         if set_name != "start on theta2 = 0":
             k = representative(per_method)
             plotted[f"{set_name} target #{k}"] = {m: rs[k] for m, rs in per_method.items()}
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
     print(f"Numerical IK, {args.n} targets per set, seed {args.seed}, tolerances "
           f"{DEFAULT_TOL_POSITION:g} m and {DEFAULT_TOL_YAW:g} rad, at most "
-          f"{DEFAULT_MAX_ITERATIONS} iterations; Pinocchio FK and Jacobian.")
+          f"{DEFAULT_MAX_ITERATIONS} iterations; Pinocchio FK and Jacobian; "
+          f"{os.cpu_count()} CPUs, load average {load:.1f} at the end (times are wall clock).")
     for method in METHODS:
         print(f"  {method}: {METHOD_NAMES[method]}")
     print()
     print(format_table(["targets", "method", "success", "median it.", "p95 it.", "order",
-                        "time/solve (us)", "safeguard used", "nearest (t1-t3)",
-                        "nearest (t1, t2)"], rows))
+                        f"order < {LINEAR_ORDER:g}", "time/solve (us)", "safeguard used",
+                        "nearest (t1-t3)", "nearest (t1, t2)"], rows))
     print("(iterations and order over the successful solves; order from the last three "
           "residuals above 1e-13;\n nearest: share of successful solves ending on the "
           "analytic branch nearest the initial guess)")
@@ -238,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
             "n": args.n, "seed": args.seed, "tolerance_position": DEFAULT_TOL_POSITION,
             "tolerance_yaw": DEFAULT_TOL_YAW, "max_iterations": DEFAULT_MAX_ITERATIONS,
             "python": sys.version.split()[0], "machine": platform.machine(),
+            "cpus": os.cpu_count(), "load_average": load,
             "rows": payload_rows,
         }, indent=2))
         print(f"wrote {args.json}")
