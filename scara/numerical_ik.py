@@ -43,9 +43,10 @@ Safeguards, the same for every method:
   and that the step would push beyond it is left out of that step (its Jacobian
   column dropped), so the damping adapts to the decrease the step can really make.
 - **Residual weighting** (``position_weight``, default 1): the steps use
-  W e and W J with W = diag(w, w, w, 1), which changes the path (hence, from a far
-  start, possibly the branch) of the damped step and of the pseudo-inverse at a
-  singular point, not the solution nor the tolerances. w = 1 weighs 1 m like 1 rad
+  W e and W J with W = diag(w, w, w, 1). Newton's regular step J^-1 e does not change
+  with W; the damped steps (``"dls"``, Newton's fallback) and the pseudo-inverse at a
+  singular point do, so the path (hence, from a far start, possibly the branch) can,
+  not the solution nor the tolerances. w = 1 weighs 1 m like 1 rad
   (SI); w = 1000 measures the position in mm, like the report's toolbox model, which
   reproduces its Table 4 column "toolbox" (see the README).
 - **Termination**: success when |p - p_target| <= tol_position and

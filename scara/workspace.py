@@ -28,7 +28,7 @@ import numpy as np
 
 from scara.errors import InputError, MissingDependencyError
 from scara.jacobian import manipulability
-from scara.kinematics import inverse_kinematics_batch, scara_geometry
+from scara.kinematics import ScaraGeometry, inverse_kinematics_batch, scara_geometry
 from scara.params import RobotParams, default_params
 
 #: Grid sizes accepted by :func:`workspace` (cells along each axis).
@@ -137,7 +137,7 @@ def workspace(params: RobotParams | None = None, resolution: int = 501) -> Works
                      upper=g.upper, source=str(params.path), title=params.title)
 
 
-def _branch_masks(poses: np.ndarray, g: Any, joints: tuple[int, ...] = (0, 1)
+def _branch_masks(poses: np.ndarray, g: ScaraGeometry, joints: tuple[int, ...] = (0, 1)
                   ) -> tuple[np.ndarray, np.ndarray]:
     """(2, ...) reached by each branch with ``joints`` within limits, and manipulability."""
     ik = inverse_kinematics_batch(poses, g)
