@@ -124,6 +124,23 @@ class OrientationError(ScaraError, ValueError):
         super().__init__(msg)
 
 
+class MissingDependencyError(ScaraError, ImportError):
+    """An optional dependency needed for a feature is not installed.
+
+    Attributes:
+        package: The missing import, e.g. ``matplotlib``.
+        extra: The scara extra that installs it, e.g. ``plot``.
+        purpose: What needed it.
+    """
+
+    def __init__(self, package: str, extra: str, purpose: str) -> None:
+        self.package = package
+        self.extra = extra
+        self.purpose = purpose
+        super().__init__(f"{purpose} needs {package}, which is not installed: "
+                         f"pip install 'scara[{extra}]'")
+
+
 class ViewerError(ScaraError, RuntimeError):
     """The browser viewer cannot run: meshcat or Chromium missing, a file not writable.
 

@@ -53,7 +53,7 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
-from scara.errors import InputError, PortInUseError, ViewerError
+from scara.errors import InputError, MissingDependencyError, PortInUseError, ViewerError
 from scara.kinematics import (
     forward_kinematics,
     inverse_kinematics,
@@ -63,8 +63,6 @@ from scara.kinematics import (
 )
 from scara.params import RobotParams, default_params
 from scara.urdf import generate_urdf
-
-INSTALL_HINT = "the viewer needs meshcat: pip install 'scara[viewer]'"
 
 #: The default camera, the same in every mode. It looks at CAMERA_TARGET [m, base frame]
 #: (the base origin, on the joint-1 axis: meshcat's orbit controls always turn about the
@@ -246,13 +244,13 @@ def camera_position() -> np.ndarray:
 
 
 def _meshcat() -> Any:
-    """The meshcat module, or a ViewerError with the install hint."""
+    """The meshcat module, or a MissingDependencyError with the install hint."""
     try:
         import meshcat
         import meshcat.animation
         import meshcat.geometry
     except ImportError as e:
-        raise ViewerError(f"{INSTALL_HINT} ({e})") from e
+        raise MissingDependencyError("meshcat", "viewer", "the viewer") from e
     return meshcat
 
 

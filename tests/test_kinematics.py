@@ -334,21 +334,19 @@ def test_narrow_revolute_limits_shift_by_two_pi(geometry):
 
 
 def test_wrap_angle_never_returns_minus_pi():
-    """Angles an ulp or a few above -pi (found by hypothesis: FK then IK of
-    q3 = -3.1415926535897927 gave exactly -pi) wrap into (-pi, pi]."""
-    from scara.kinematics import wrap_angle
-
-    angles = np.array([np.nextafter(-np.pi, 0.0), -np.pi, np.pi, -3.1415926535897927,
-                       -3 * np.pi, 3 * np.pi])
-    above = -np.pi
-    for _ in range(8):  # the eight floats just above -pi
-        above = np.nextafter(above, 0.0)
-        angles = np.append(angles, above)
-    wrapped = wrap_angle(angles)
-    assert np.all(wrapped > -np.pi) and np.all(wrapped <= np.pi)
-    # Wrapping changes an angle by whole turns only (to the rounding of pi - a).
-    turns = (angles - wrapped) / (2 * np.pi)
-    np.testing.assert_allclose(turns, np.round(turns), rtol=0, atol=1e-15)
+    """np.mod(-4.4e-16, 2 pi) rounds to 2 pi; wrap_angle must still land in (-pi, pi].
+    The angle below is t3 of IK(FK(-2, 0.5, -3.1415926535897927, 0.25)), where it
+    happened (found by hypothesis)."""
+    tricky = np.float64(3.1415926535897936)
+    assert np.pi - tricky == -4.440892098500626e-16
+    assert np.mod(np.pi - tricky, 2 * np.pi) == 2 * np.pi  # the rounding
+    assert wrap_angle(tricky) == np.pi
     q = np.array([-2.0, 0.5, -3.1415926535897927, 0.25])
     for sol in inverse_kinematics(forward_kinematics(q)):
-        assert np.all(sol.q[:3] > -np.pi) and np.all(sol.q[:3] <= np.pi)
+        assert np.all(sol.q[:3] > -math.pi) and np.all(sol.q[:3] <= math.pi)
+    values = np.concatenate([np.linspace(-20, 20, 100_001), np.pi + np.arange(-4, 5) * 4e-16,
+                             -np.pi + np.arange(-4, 5) * 4e-16])
+    wrapped = wrap_angle(values)
+    assert np.all(wrapped > -np.pi) and np.all(wrapped <= np.pi)
+    np.testing.assert_allclose(np.cos(wrapped), np.cos(values), atol=1e-12)
+    assert isinstance(wrap_angle(0.5), float)  # a scalar stays a scalar

@@ -26,7 +26,13 @@ import umsgpack
 from test_cli import assert_one_line_error, run
 
 from scara import viewer
-from scara.errors import InputError, PortInUseError, UnreachableError, ViewerError
+from scara.errors import (
+    InputError,
+    MissingDependencyError,
+    PortInUseError,
+    UnreachableError,
+    ViewerError,
+)
 from scara.kinematics import inverse_kinematics
 
 #: Placements travel as float64 matrices (meshcat packs them as float32 only on the
@@ -273,7 +279,7 @@ def test_animate_needs_two_branches(tmp_path, params):
 
 def test_missing_meshcat_gives_the_install_hint(monkeypatch, params, tmp_path):
     monkeypatch.setitem(sys.modules, "meshcat", None)  # import meshcat raises ImportError
-    with pytest.raises(ViewerError, match=r"pip install 'scara\[viewer\]'"):
+    with pytest.raises(MissingDependencyError, match=r"pip install 'scara\[viewer\]'"):
         viewer.write_html(viewer.branch_scene(ISSUE_TARGET, params), tmp_path / "x.html")
 
 
