@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import re
 import sys
 from collections.abc import Callable, Sequence
@@ -851,6 +852,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = " ".join(str(e).split())  # one line, whatever the message holds
         sys.stderr.write(f"scara {args.command}: error: {message}\n")
         return 2
+    except BrokenPipeError:
+        # The reader went away (`scara info | head`): not an error of ours. Point stdout
+        # at devnull so that Python's exit flush does not raise again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

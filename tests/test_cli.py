@@ -182,3 +182,17 @@ def test_installed_console_script():
     assert done.stderr.count("\n") == 1 and "unreachable" in done.stderr
     done = subprocess.run([exe, "fk", *DATA1], capture_output=True, text=True, check=True)
     assert "-361.5398" in done.stdout
+
+
+def test_a_closed_pipe_is_not_a_traceback():
+    """`scara info | head -1`: the reader leaves early; no BrokenPipeError traceback.
+
+    The read end is closed before the command (which takes a while to import) writes.
+    """
+    exe = shutil.which("scara", path=str(Path(sys.executable).parent))
+    proc = subprocess.Popen([exe, "info"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
