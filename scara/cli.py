@@ -406,12 +406,146 @@ def _run_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ dyn, verify (issue 4)
+
+
+def _add_dyn(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("dyn", parents=[parents["params"], parents["deg"], parents["out"],
+                                       parents["strict"]],
+                       help="inverse dynamics: tau, M, V and G at a state",
+                       description="Print tau = M(q) ddq + V(q, dq) + G(q) and its terms at "
+                       "a state: joint torques in N m (revolute) and N (prismatic), M(q) in "
+                       "the report's units (kg mm^2 between revolute joints, kg mm between a "
+                       "revolute and the prismatic joint, kg for the prismatic one), "
+                       "V = C(q, dq) dq and G. Velocities in rad/s (deg/s with --deg) and "
+                       "mm/s, accelerations in rad/s^2 and mm/s^2; both default to zero.")
+    p.add_argument("q", nargs="*", metavar="Q",
+                   help="THETA1 THETA2 THETA3 (rad, or deg with --deg) D4 (mm)")
+    p.add_argument("--dq", nargs="+", metavar="DQ", help="joint velocities (4 numbers)")
+    p.add_argument("--ddq", nargs="+", metavar="DDQ", help="joint accelerations (4 numbers)")
+    p.add_argument("--method", choices=("pinocchio", "closed-form", "newton-euler"),
+                   default="closed-form",
+                   help="Pinocchio's RNEA/CRBA, the hand-derived closed form (default), or "
+                   "the own Newton-Euler recursion")
+    p.set_defaults(func=_run_dyn)
+
+
+def _run_dyn(args: argparse.Namespace) -> int:
+    from scara.dynamics import equations_of_motion
+    from scara.model import Robot
+
+    params = load(args)
+    names = [j.name for j in params.moving_joints]
+    q = q_in(args, params, parse_numbers(names, args.q))
+    zero = ["0"] * params.nq
+    dq = q_in(args, params, parse_numbers([f"d{n}" for n in names], args.dq or zero))
+    ddq = q_in(args, params, parse_numbers([f"dd{n}" for n in names], args.ddq or zero))
+    for v in Robot(params).limit_violations(q):
+        if args.strict:
+            raise _cli_limit_error(args, params, v)
+        warn(args, _limit_message(args, params, v) + " (the dynamics ignore the limits)")
+    eom = equations_of_motion(q, dq, ddq, args.method, params)
+    revolute = np.array([j.type == "revolute" for j in params.moving_joints])
+    force_units = ["N m" if r else "N" for r in revolute]
+    # M_ij in kg m^(number of revolute joints among i, j) -> kg mm^...: x 1000 each.
+    scale = np.where(revolute, MM_PER_M, 1.0)
+    M = eom.M * scale[:, None] * scale[None, :]
+    length = ["mm^2", "mm", ""]
+    M_units = [[("kg " + length[2 - int(a) - int(b)]).strip() for b in revolute]
+               for a in revolute]
+    au = angle_unit(args)
+    rate_units = [f"{au}/s" if r else "mm/s" for r in revolute]
+    accel_units = [f"{au}/s^2" if r else "mm/s^2" for r in revolute]
+    if args.json:
+        emit_json({
+            "units": {"length": "mm", "angle": au, "tau": force_units, "M": M_units},
+            "method": args.method,
+            "q": q_out(args, params, q), "q_units": q_units(args, params),
+            "dq": q_out(args, params, dq), "dq_units": rate_units,
+            "ddq": q_out(args, params, ddq), "ddq_units": accel_units,
+            "tau": eom.tau.tolist(), "M_ddq": eom.M_ddq.tolist(), "V": eom.V.tolist(),
+            "G": eom.G.tolist(), "M": M.tolist(),
+        })
+        return 0
+    p = args.precision
+
+    def state(values: list[float], units: list[str]) -> str:
+        return ", ".join(f"{v:.{p}f} {u}" for v, u in zip(values, units, strict=True))
+
+    print(f"tau = M(q) ddq + V(q, dq) + G(q), {args.method}, at")
+    print(f"  q   = ({state(q_out(args, params, q), q_units(args, params))})")
+    print(f"  dq  = ({state(q_out(args, params, dq), rate_units)})")
+    print(f"  ddq = ({state(q_out(args, params, ddq), accel_units)})")
+    rows = [[n, u, *(f"{v[k] + 0.0:.{p}f}" for v in (eom.tau, eom.M_ddq, eom.V, eom.G))]
+            for k, (n, u) in enumerate(zip(names, force_units, strict=True))]
+    print(format_table(["joint", "unit", "tau", "M ddq", "V = C dq", "G"], rows))
+    print(f"\nM(q), rows and columns {', '.join(names)} (kg mm^2 between revolute joints, "
+          "kg mm between a revolute and a prismatic joint, kg between prismatic joints):")
+    print(format_matrix(M, p))
+    print("\n" + ", ".join(f"G{k + 1} = {g + 0.0:.6g} {u}"
+                           for k, (g, u) in enumerate(zip(eom.G, force_units, strict=True))))
+    return 0
+
+
+def _samples(text: str) -> int:
+    """Parse --samples: a positive integer."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not a positive integer")
+    return value
+
+
+def _add_verify(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
+    from scara.verify import DEFAULT_SAMPLES
+
+    p = sub.add_parser("verify", help="run every cross-check of the project",
+                       description="Run every cross-check of the project (closed forms vs "
+                       "Pinocchio vs yourdfpy, IK round trips, the report's tables, the three "
+                       "dynamics implementations, M, C, G, energy) on random samples and "
+                       "print a table: quantity, methods compared, max error, tolerance, "
+                       "pass/fail. Exit status 1 when any check fails.")
+    p.add_argument("--samples", type=_samples, default=DEFAULT_SAMPLES, metavar="N",
+                   help=f"random samples per check (default {DEFAULT_SAMPLES:,})")
+    p.add_argument("--seed", type=int, default=0, help="base random seed (default 0)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=_run_verify)
+
+
+def _run_verify(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from scara.verify import run_checks
+
+    rows = run_checks(samples=args.samples, seed=args.seed)
+    failed = [r for r in rows if not r.passed]
+    if args.json:
+        emit_json({"samples": args.samples, "seed": args.seed, "passed": not failed,
+                   "checks": [asdict(r) for r in rows]})
+        return 1 if failed else 0
+    table = [[r.quantity, r.methods, f"{r.samples:,}", f"{r.error:.3g}",
+              f"{r.bound} {r.tolerance:.3g}", r.unit, "pass" if r.passed else "FAIL",
+              r.note] for r in rows]
+    print(format_table(["quantity", "methods compared", "samples", "max error", "tolerance",
+                        "unit", "result", "note"], table))
+    if failed:
+        print(f"\n{len(failed)} of {len(rows)} checks FAILED: "
+              + "; ".join(f"{r.quantity} ({r.methods})" for r in failed))
+        return 1
+    print(f"\nall {len(rows)} checks passed ({args.samples:,} samples, seed {args.seed})")
+    return 0
+
+
 #: Each command: a function that adds its subparser (and sets ``func``).
 COMMANDS: list[Callable[[Any, dict[str, argparse.ArgumentParser]], None]] = [
     _add_info,
     _add_fk,
     _add_ik,
     _add_urdf,
+    _add_dyn,
+    _add_verify,
 ]
 
 

@@ -8,6 +8,7 @@ wrap.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -147,3 +148,193 @@ class Robot:
         pin.framesForwardKinematics(self.model, self.data, q)
         return {name: self.data.oMf[self.model.getFrameId(name)].homogeneous.copy()
                 for name in self.link_names}
+
+    # ------------------------------------------------------------------ dynamics (issue 4)
+    # Pinocchio's rigid-body algorithms, SI in and out. Every method takes one
+    # configuration, (nq,), or a batch, (..., nq), which it loops over (Pinocchio's calls
+    # take about a microsecond each). Units of a joint-space quantity follow the joint:
+    # torques [N m] for revolute joints and forces [N] for prismatic ones; M is
+    # [kg m^2] between two revolute joints, [kg m] between a revolute and a prismatic
+    # one and [kg] between two prismatic ones.
+
+    def inverse_dynamics(self, q: object, dq: object, ddq: object) -> np.ndarray:
+        """Joint torques that produce an acceleration, by Pinocchio's RNEA.
+
+        tau = M(q) ddq + C(q, dq) dq + G(q), gravity from the parameter file.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+            dq: (..., nq) joint velocities [rad/s, m/s].
+            ddq: (..., nq) joint accelerations [rad/s^2, m/s^2].
+
+        Returns:
+            (..., nq) tau [N m for revolute joints, N for prismatic ones].
+
+        Raises:
+            InputError: Wrong shape, batch shapes that differ, or not finite.
+        """
+        return self._each(lambda a, b, c: pin.rnea(self.model, self.data, a, b, c),
+                          (self.nq,), ("q", q), ("dq", dq), ("ddq", ddq))
+
+    def mass_matrix(self, q: object) -> np.ndarray:
+        """Joint-space inertia matrix M(q), by Pinocchio's CRBA, symmetrised.
+
+        CRBA fills only the upper triangle; the lower one is copied from it.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+
+        Returns:
+            (..., nq, nq) M [kg m^2 revolute-revolute, kg m revolute-prismatic, kg
+            prismatic-prismatic].
+
+        Raises:
+            InputError: Wrong shape or not finite.
+        """
+        def crba(a: np.ndarray) -> np.ndarray:
+            upper = np.triu(pin.crba(self.model, self.data, a))
+            return upper + np.triu(upper, 1).T
+
+        return self._each(crba, (self.nq, self.nq), ("q", q))
+
+    def coriolis_matrix(self, q: object, dq: object) -> np.ndarray:
+        """Coriolis and centrifugal matrix C(q, dq), by Pinocchio.
+
+        C dq is the velocity term of the equations of motion, and dM/dt - 2 C is
+        skew-symmetric (Pinocchio's ``computeCoriolisMatrix``).
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+            dq: (..., nq) joint velocities [rad/s, m/s].
+
+        Returns:
+            (..., nq, nq) C [the units of M per second].
+
+        Raises:
+            InputError: Wrong shape, batch shapes that differ, or not finite.
+        """
+        return self._each(lambda a, b: pin.computeCoriolisMatrix(self.model, self.data, a, b),
+                          (self.nq, self.nq), ("q", q), ("dq", dq))
+
+    def gravity_torque(self, q: object) -> np.ndarray:
+        """Generalised gravity G(q): the torques that hold the arm still, by Pinocchio.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+
+        Returns:
+            (..., nq) G [N m, N].
+
+        Raises:
+            InputError: Wrong shape or not finite.
+        """
+        return self._each(lambda a: pin.computeGeneralizedGravity(self.model, self.data, a),
+                          (self.nq,), ("q", q))
+
+    def nonlinear_effects(self, q: object, dq: object) -> np.ndarray:
+        """C(q, dq) dq + G(q), by Pinocchio.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+            dq: (..., nq) joint velocities [rad/s, m/s].
+
+        Returns:
+            (..., nq) [N m, N].
+
+        Raises:
+            InputError: Wrong shape, batch shapes that differ, or not finite.
+        """
+        return self._each(lambda a, b: pin.nonLinearEffects(self.model, self.data, a, b),
+                          (self.nq,), ("q", q), ("dq", dq))
+
+    def forward_dynamics(self, q: object, dq: object, tau: object) -> np.ndarray:
+        """Joint accelerations under given torques, by Pinocchio's ABA.
+
+        Joint limits are not modelled: the arm moves freely through them.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+            dq: (..., nq) joint velocities [rad/s, m/s].
+            tau: (..., nq) joint torques [N m, N].
+
+        Returns:
+            (..., nq) ddq [rad/s^2, m/s^2].
+
+        Raises:
+            InputError: Wrong shape, batch shapes that differ, or not finite.
+        """
+        return self._each(lambda a, b, c: pin.aba(self.model, self.data, a, b, c),
+                          (self.nq,), ("q", q), ("dq", dq), ("tau", tau))
+
+    def base_wrench(self, q: object, dq: object, ddq: object) -> np.ndarray:
+        """The wrench the base exerts on the arm through the first joint, by RNEA.
+
+        Pinocchio's ``data.f[1]`` (the spatial force joint 1 transmits, in joint 1's
+        frame) moved to the base frame; gravity included. The arm pushes on the base
+        with the opposite wrench.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+            dq: (..., nq) joint velocities [rad/s, m/s].
+            ddq: (..., nq) joint accelerations [rad/s^2, m/s^2].
+
+        Returns:
+            (..., 6) (force [N], moment about the base origin [N m]), base axes.
+
+        Raises:
+            InputError: Wrong shape, batch shapes that differ, or not finite.
+        """
+        def wrench(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+            pin.rnea(self.model, self.data, a, b, c)
+            # Joint 1 hangs off the universe: its placement liMi[1] is oMi[1] (which
+            # RNEA does not update).
+            return self.data.liMi[1].act(self.data.f[1]).vector
+
+        return self._each(wrench, (6,), ("q", q), ("dq", dq), ("ddq", ddq))
+
+    def kinetic_energy(self, q: object, dq: object) -> np.ndarray:
+        """Kinetic energy of the arm, by Pinocchio.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+            dq: (..., nq) joint velocities [rad/s, m/s].
+
+        Returns:
+            (...) kinetic energy [J].
+        """
+        return self._each(lambda a, b: np.array(pin.computeKineticEnergy(self.model, self.data,
+                                                                         a, b)),
+                          (), ("q", q), ("dq", dq))
+
+    def potential_energy(self, q: object) -> np.ndarray:
+        """Gravitational potential energy, -sum_i m_i g . c_i, zero at the base origin.
+
+        Args:
+            q: (..., nq) joint values [rad, m].
+
+        Returns:
+            (...) potential energy [J].
+        """
+        return self._each(lambda a: np.array(pin.computePotentialEnergy(self.model, self.data,
+                                                                        a)),
+                          (), ("q", q))
+
+    def _each(self, fn: Callable[..., np.ndarray], out_shape: tuple[int, ...],
+              *named: tuple[str, object]) -> np.ndarray:
+        """Apply ``fn`` to each configuration of one or more (..., nq) inputs.
+
+        Raises:
+            InputError: An input has the wrong trailing shape or is not finite, or the
+                inputs' batch shapes differ.
+        """
+        arrays = [as_finite(name, value, (self.nq,)) for name, value in named]
+        batch = arrays[0].shape[:-1]
+        for (name, _), array in zip(named, arrays, strict=True):
+            if array.shape[:-1] != batch:
+                raise InputError(name, f"batch shape {array.shape[:-1]} differs from "
+                                 f"{named[0][0]}'s {batch}")
+        flat = [a.reshape(-1, self.nq) for a in arrays]
+        out = np.empty((flat[0].shape[0], *out_shape))
+        for k in range(out.shape[0]):
+            out[k] = fn(*(a[k] for a in flat))
+        return out.reshape((*batch, *out_shape))

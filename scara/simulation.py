@@ -1,0 +1,90 @@
+"""Forward simulation: the equations of motion integrated with classical Runge-Kutta.
+
+The accelerations come from Pinocchio's ABA (:meth:`scara.model.Robot.forward_dynamics`).
+Joint limits are not modelled: the arm moves freely through them (a free fall of joint
+4 leaves its 302 mm stroke after about 0.2 s). That is what the energy check wants --
+a conservative system, no contact forces -- and it is said wherever a result depends
+on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from scara.errors import InputError
+from scara.kinematics import as_finite
+from scara.model import Robot
+
+#: Largest accepted step [s] (the issue asks for <= 1 ms).
+MAX_STEP = 1e-3
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """A simulated motion, sampled at every step.
+
+    Attributes:
+        t: (n_steps + 1,) times [s], from 0.
+        q: (n_steps + 1, nq) joint values [rad, m].
+        dq: (n_steps + 1, nq) joint velocities [rad/s, m/s].
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+
+
+def simulate(robot: Robot, q0: object, dq0: object, duration: float, step: float = MAX_STEP,
+             torque: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None
+             ) -> Simulation:
+    """Integrate M(q) ddq + C(q, dq) dq + G(q) = tau with RK4 and ABA.
+
+    Args:
+        robot: The Pinocchio model.
+        q0: (nq,) initial joint values [rad, m].
+        dq0: (nq,) initial joint velocities [rad/s, m/s].
+        duration: Length of the motion [s]; rounded to a whole number of steps.
+        step: Integration step [s], at most :data:`MAX_STEP`.
+        torque: tau(t [s], q, dq) -> (nq,) [N m, N]; None for zero torque (free motion).
+
+    Returns:
+        The states at every step.
+
+    Raises:
+        InputError: A state has the wrong shape or is not finite, or the step or the
+            duration is not positive, or the step is above :data:`MAX_STEP`.
+    """
+    q = robot.check_q(q0, "q0")
+    dq = robot.check_q(dq0, "dq0")
+    if not 0.0 < step <= MAX_STEP:
+        raise InputError("step", f"must lie in (0, {MAX_STEP:g}] s, got {step!r}")
+    if not (np.isfinite(duration) and duration > 0.0):
+        raise InputError("duration", f"must be a positive number of seconds, got {duration!r}")
+    n_steps = max(1, round(duration / step))
+    zero = np.zeros(robot.nq)
+
+    def tau(t: float, qk: np.ndarray, dqk: np.ndarray) -> np.ndarray:
+        return zero if torque is None else as_finite("torque", torque(t, qk, dqk), (robot.nq,))
+
+    def accel(t: float, qk: np.ndarray, dqk: np.ndarray) -> np.ndarray:
+        return robot.forward_dynamics(qk, dqk, tau(t, qk, dqk))
+
+    ts = np.arange(n_steps + 1) * step
+    qs = np.empty((n_steps + 1, robot.nq))
+    dqs = np.empty((n_steps + 1, robot.nq))
+    qs[0], dqs[0] = q, dq
+    for k in range(n_steps):
+        t = ts[k]
+        k1q, k1v = dq, accel(t, q, dq)
+        k2q, k2v = dq + 0.5 * step * k1v, accel(t + 0.5 * step, q + 0.5 * step * k1q,
+                                                 dq + 0.5 * step * k1v)
+        k3q, k3v = dq + 0.5 * step * k2v, accel(t + 0.5 * step, q + 0.5 * step * k2q,
+                                                 dq + 0.5 * step * k2v)
+        k4q, k4v = dq + step * k3v, accel(t + step, q + step * k3q, dq + step * k3v)
+        q = q + step / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+        dq = dq + step / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        qs[k + 1], dqs[k + 1] = q, dq
+    return Simulation(t=ts, q=qs, dq=dqs)
