@@ -152,7 +152,10 @@ def default_geometry() -> ScaraGeometry:
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
     """Wrap angles [rad] into (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    # Just above pi, np.mod returns 2 pi minus an ulp and the subtraction rounds to -pi
+    # exactly: that end of the interval belongs to +pi.
+    return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)
 
 
 def as_finite(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:

@@ -331,3 +331,16 @@ def test_narrow_revolute_limits_shift_by_two_pi(geometry):
     np.testing.assert_allclose(best.q[[0, 2]], q[[0, 2]] + 2 * math.pi, atol=1e-12)
     assert best.within_limits
     np.testing.assert_allclose(forward_kinematics(best.q), forward_kinematics(q), atol=1e-12)
+
+
+def test_wrap_angle_never_returns_minus_pi():
+    """Just above pi (and at odd multiples of pi) the modulo rounds to -pi exactly; the
+    interval is (-pi, pi]. Found by hypothesis: IK returned theta3 = -pi."""
+    above = np.nextafter(math.pi, 4.0)
+    for angle in (above, -math.pi, 3 * math.pi, -3 * math.pi, above + 2 * math.pi):
+        w = float(wrap_angle(angle))
+        assert -math.pi < w <= math.pi, (angle, w)
+        assert abs(math.remainder(w - angle, 2 * math.pi)) < 1e-12
+    q = np.array([-2.0, 0.5, -3.1415926535897927, 0.25])
+    for sol in inverse_kinematics(forward_kinematics(q)):
+        assert np.all(sol.q[:3] > -math.pi) and np.all(sol.q[:3] <= math.pi)
