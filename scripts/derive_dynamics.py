@@ -286,13 +286,15 @@ def numeric_functions(derivation: Derivation, params: RobotParams | None = None
         return call
 
     P = sp.Matrix.hstack(*derivation.P_C).T.subs(subs)
+    G = wrap(derivation.G.subs(subs), q)
+    V = wrap(derivation.V.subs(subs), q, dq)
     return {
         "M": wrap(derivation.M.subs(subs), q),
         "c": wrap(c, q),
         "centrifugal": wrap(derivation.centrifugal.subs(subs), q),
         "coriolis": wrap(derivation.coriolis.subs(subs), q),
-        "G": lambda x: wrap(derivation.G.subs(subs), q)(x).reshape(-1),
-        "V": lambda x, v: wrap(derivation.V.subs(subs), q, dq)(x, v).reshape(-1),
+        "G": lambda x: G(x).reshape(-1),
+        "V": lambda x, v: V(x, v).reshape(-1),
         "P_C": wrap(P, q),
     }
 
@@ -319,7 +321,7 @@ def report_form(derivation: Derivation, params: RobotParams | None = None) -> di
     subs.update({syms["gx"]: 0, syms["gy"]: 0, syms["gz"]: -g})
 
     def simplify(matrix: Any) -> Any:
-        return matrix.subs(subs).applyfunc(lambda e: sp.nsimplify(sp.trigsimp(e)))
+        return matrix.subs(subs).applyfunc(sp.trigsimp)
 
     return {
         "P_C": [simplify(P) for P in derivation.P_C],
