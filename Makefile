@@ -43,3 +43,8 @@ urdf: install
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+
+# scara verify: every cross-check of the project in one table (issue 4)
+.PHONY: verify
+verify: install
+	$(BIN)/scara verify

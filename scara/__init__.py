@@ -4,6 +4,7 @@ SI units inside (m, rad, kg, kg m^2, N, N m); joint vector q = (theta1, theta2,
 theta3, d4). The parameter file ``scara/data/scara.toml`` is the single source of truth.
 """
 
+from scara.dynamics import EquationsOfMotion, equations_of_motion
 from scara.errors import (
     InputError,
     JointLimitError,
@@ -24,25 +25,35 @@ from scara.kinematics import (
     scara_geometry,
 )
 from scara.model import Robot
+from scara.newton_euler import NewtonEulerResult
 from scara.params import RobotParams, default_params, load_params
+from scara.simulation import Simulation, simulate
+from scara.trajectory import QuinticTrajectory, between_poses, branch_switch, trajectory_torques
 from scara.urdf import generate_urdf, write_urdf
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "EquationsOfMotion",
     "IKBatch",
     "IKSolution",
     "InputError",
     "JointLimitError",
+    "NewtonEulerResult",
     "OrientationError",
     "ParameterError",
+    "QuinticTrajectory",
     "Robot",
     "RobotParams",
     "ScaraError",
     "ScaraGeometry",
+    "Simulation",
     "UnreachableError",
     "__version__",
+    "between_poses",
+    "branch_switch",
     "default_params",
+    "equations_of_motion",
     "forward_kinematics",
     "generate_urdf",
     "inverse_kinematics",
@@ -51,5 +62,7 @@ __all__ = [
     "matrix_from_pose",
     "pose_from_matrix",
     "scara_geometry",
+    "simulate",
+    "trajectory_torques",
     "write_urdf",
 ]

@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from scara.errors import ScaraError
+from scara.errors import ParameterError, ScaraError
 from scara.params import RobotParams, default_params, load_params
 
 MM_PER_M = 1000.0
@@ -444,7 +444,12 @@ def _run_dyn(args: argparse.Namespace) -> int:
         if args.strict:
             raise _cli_limit_error(args, params, v)
         warn(args, _limit_message(args, params, v) + " (the dynamics ignore the limits)")
-    eom = equations_of_motion(q, dq, ddq, args.method, params)
+    try:
+        eom = equations_of_motion(q, dq, ddq, args.method, params)
+    except ParameterError as e:
+        if args.method != "closed-form":
+            raise
+        raise UsageError(f"{e} (--method pinocchio or newton-euler take any robot)") from e
     revolute = np.array([j.type == "revolute" for j in params.moving_joints])
     force_units = ["N m" if r else "N" for r in revolute]
     # M_ij in kg m^(number of revolute joints among i, j) -> kg mm^...: x 1000 each.
@@ -476,7 +481,13 @@ def _run_dyn(args: argparse.Namespace) -> int:
     print(f"  q   = ({state(q_out(args, params, q), q_units(args, params))})")
     print(f"  dq  = ({state(q_out(args, params, dq), rate_units)})")
     print(f"  ddq = ({state(q_out(args, params, ddq), accel_units)})")
-    rows = [[n, u, *(f"{v[k] + 0.0:.{p}f}" for v in (eom.tau, eom.M_ddq, eom.V, eom.G))]
+
+    def number(v: float) -> str:
+        """Fixed decimals, or scientific notation for what they round away (tau3 ~ 1e-5)."""
+        v = float(v) + 0.0
+        return f"{v:.{p}f}" if v == 0.0 or abs(v) >= 0.5 * 10.0**-p else f"{v:.{max(p - 1, 1)}e}"
+
+    rows = [[n, u, *(number(v[k]) for v in (eom.tau, eom.M_ddq, eom.V, eom.G))]
             for k, (n, u) in enumerate(zip(names, force_units, strict=True))]
     print(format_table(["joint", "unit", "tau", "M ddq", "V = C dq", "G"], rows))
     print(f"\nM(q), rows and columns {', '.join(names)} (kg mm^2 between revolute joints, "
@@ -522,8 +533,10 @@ def _run_verify(args: argparse.Namespace) -> int:
     rows = run_checks(samples=args.samples, seed=args.seed)
     failed = [r for r in rows if not r.passed]
     if args.json:
+        checks = [{k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+                   for k, v in asdict(r).items()} for r in rows]  # NaN is not JSON
         emit_json({"samples": args.samples, "seed": args.seed, "passed": not failed,
-                   "checks": [asdict(r) for r in rows]})
+                   "units": "each check's 'unit' (rel: relative)", "checks": checks})
         return 1 if failed else 0
     table = [[r.quantity, r.methods, f"{r.samples:,}", f"{r.error:.3g}",
               f"{r.bound} {r.tolerance:.3g}", r.unit, "pass" if r.passed else "FAIL",

@@ -67,6 +67,14 @@ def test_dyn_methods_agree_and_json_states_units(capsys):
     np.testing.assert_allclose(p["M_ddq"], M @ ddq, rtol=1e-9, atol=1e-12)
 
 
+def test_dyn_text_shows_what_the_decimals_would_round_away(capsys):
+    """tau3 = (Izz3 + Izz4) (ddq1 + ddq2 + ddq3) = 11e-6 kg m^2 * 0.9 rad/s^2."""
+    code, out, _ = run(capsys, "dyn", *STATE, *RATES)
+    assert code == 0
+    row = next(line for line in out.splitlines() if line.startswith("joint3"))
+    assert row.split()[3:5] == ["9.900e-06", "9.900e-06"]  # tau, M ddq [N m]
+
+
 def test_dyn_degrees(capsys):
     _, rad, _ = run(capsys, "dyn", *STATE, *RATES, "--json")
     deg_state = [str(math.degrees(float(v))) for v in STATE[:3]] + [STATE[3]]
@@ -99,11 +107,11 @@ def test_dyn_bad_input(capsys, argv, words):
 
 def test_dyn_robot_without_inertials(capsys):
     q = ["0", "0", "0", "-1", "0", "1", "0"]  # within the Panda's limits
-    for method in ("closed-form", "newton-euler"):
-        code, out, err = run(capsys, "dyn", *q, "--params", PANDA,
-                             "--method", method)
-        assert_one_line_error(code, out, err)
-        assert "3RP SCARA" in err or "inertial table" in err
+    code, out, err = run(capsys, "dyn", *q, "--params", PANDA, "--method", "closed-form")
+    assert_one_line_error(code, out, err, "the closed forms need a 3RP SCARA table",
+                          "--method pinocchio or newton-euler take any robot")
+    code, out, err = run(capsys, "dyn", *q, "--params", PANDA, "--method", "newton-euler")
+    assert_one_line_error(code, out, err, "the dynamics need an inertial table")
 
 
 # ------------------------------------------------------------------ scara verify
@@ -163,6 +171,7 @@ def test_a_check_that_raises_is_a_failed_row(capsys, monkeypatch):
     assert payload["passed"] is False
     assert [c["passed"] for c in payload["checks"]] == [True, False]
     assert payload["checks"][1]["note"] == "RuntimeError: broken on purpose"
+    assert payload["checks"][1]["error"] is None  # NaN is not JSON
     assert payload["checks"][1]["quantity"] == "boom"
 
 
