@@ -271,7 +271,9 @@ class Robot:
 
         Pinocchio's ``data.f[1]`` (the spatial force joint 1 transmits, in joint 1's
         frame) moved to the base frame; gravity included. The arm pushes on the base
-        with the opposite wrench.
+        with the opposite wrench. (Pinocchio merges links fixed to the base into it: for
+        a table whose first rows are fixed this is the wrench through the first moving
+        joint, while :mod:`scara.newton_euler` reports row 1's.)
 
         Args:
             q: (..., nq) joint values [rad, m].
