@@ -4,6 +4,7 @@ SI units inside (m, rad, kg, kg m^2, N, N m); joint vector q = (theta1, theta2,
 theta3, d4). The parameter file ``scara/data/scara.toml`` is the single source of truth.
 """
 
+from scara.dynamics import EquationsOfMotion, equations_of_motion
 from scara.errors import (
     InputError,
     JointLimitError,
@@ -15,7 +16,7 @@ from scara.errors import (
     UnreachableError,
     ViewerError,
 )
-from scara.jacobian import (  # issue 3
+from scara.jacobian import (
     Singularity,
     condition_number,
     geometric_jacobian,
@@ -40,36 +41,46 @@ from scara.kinematics import (
     scara_geometry,
 )
 from scara.model import Robot
-from scara.numerical_ik import NumericalIKBatch, NumericalIKResult  # issue 3
+from scara.newton_euler import NewtonEulerResult
+from scara.numerical_ik import NumericalIKBatch, NumericalIKResult
 from scara.params import RobotParams, default_params, load_params
+from scara.simulation import Simulation, simulate
+from scara.trajectory import QuinticTrajectory, between_poses, branch_switch, trajectory_torques
 from scara.urdf import generate_urdf, write_urdf
-from scara.workspace import Workspace, draw_workspace, workspace  # issue 3
+from scara.workspace import Workspace, draw_workspace, workspace
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "EquationsOfMotion",
     "IKBatch",
     "IKSolution",
     "InputError",
     "JointLimitError",
     "MissingDependencyError",
+    "NewtonEulerResult",
     "NumericalIKBatch",
     "NumericalIKResult",
     "OrientationError",
     "ParameterError",
     "PortInUseError",
+    "QuinticTrajectory",
     "Robot",
     "RobotParams",
     "ScaraError",
     "ScaraGeometry",
+    "Simulation",
     "Singularity",
     "UnreachableError",
     "ViewerError",
     "Workspace",
     "__version__",
+    "between_poses",
+    "branch_switch",
     "condition_number",
     "default_params",
     "draw_workspace",
+    "equations_of_motion",
     "forward_kinematics",
     "generate_urdf",
     "geometric_jacobian",
@@ -81,12 +92,14 @@ __all__ = [
     "matrix_from_pose",
     "pose_from_matrix",
     "scara_geometry",
+    "simulate",
     "singularity",
     "task_determinant",
     "task_jacobian",
     "task_jacobian_derivative",
     "tool_jacobian",
     "tool_jacobian_derivative",
+    "trajectory_torques",
     "workspace",
     "write_urdf",
 ]
