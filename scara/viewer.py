@@ -215,9 +215,8 @@ def configuration_scene(q: np.ndarray, params: RobotParams | None = None,
 def _branch_trajectory(q_start: np.ndarray, q_goal: np.ndarray, n_frames: int) -> np.ndarray:
     """Joint-space motion from one branch to the other, at rest at both ends.
 
-    The smallest interpolation that starts and stops smoothly: q(s) = q_start +
-    (q_goal - q_start) (3 s^2 - 2 s^3), s uniform in [0, 1]. One function, so that the
-    trajectory generator of the dynamics issue can replace it.
+    The quintic of :mod:`scara.trajectory` (zero velocity and acceleration at both ends)
+    over ANIMATION_SECONDS, sampled at ``n_frames`` uniform times.
 
     Args:
         q_start: (4,) start configuration [rad, m].
@@ -227,9 +226,12 @@ def _branch_trajectory(q_start: np.ndarray, q_goal: np.ndarray, n_frames: int) -
     Returns:
         (n_frames, 4) configurations [rad, m].
     """
-    s = np.linspace(0.0, 1.0, n_frames)
-    blend = 3.0 * s**2 - 2.0 * s**3
-    return q_start + (q_goal - q_start) * blend[:, None]
+    from scara.trajectory import QuinticTrajectory
+
+    motion = QuinticTrajectory(np.asarray(q_start, dtype=float), np.asarray(q_goal, dtype=float),
+                               ANIMATION_SECONDS)
+    q, _, _ = motion.sample(np.linspace(0.0, ANIMATION_SECONDS, n_frames))
+    return q
 
 
 def camera_position() -> np.ndarray:

@@ -233,9 +233,10 @@ def test_branch_trajectory_rests_at_both_branches(params):
     np.testing.assert_array_equal(path[0], q1)
     np.testing.assert_allclose(path[-1], q2, rtol=0, atol=1e-15)
     velocity = np.diff(path, axis=0) * (n - 1)  # d q / d s
-    # At rest at the ends: |dq/ds| there is O(1/n) of the mid-course speed 1.5 |q2 - q1|.
-    assert np.max(np.abs(velocity[[0, -1]])) < 0.05 * np.max(np.abs(q2 - q1))
-    np.testing.assert_allclose(velocity[n // 2], 1.5 * (q2 - q1), rtol=1e-3)
+    # At rest at the ends: |dq/ds| there is O(1/n^2) of the mid-course speed. The quintic
+    # 10 s^3 - 15 s^4 + 6 s^5 has the slope 30 s^2 (1 - s)^2, 15/8 at s = 1/2.
+    assert np.max(np.abs(velocity[[0, -1]])) < 0.01 * np.max(np.abs(q2 - q1))
+    np.testing.assert_allclose(velocity[n // 2], 15 / 8 * (q2 - q1), rtol=1e-3)
     # Monotonic per joint, so it stays inside the box of the two ends (and their limits).
     assert np.all(np.diff(np.sign(velocity), axis=0)[1:-1] == 0)
 
