@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scara import dynamics, newton_euler, verify
+from scara import dynamics, jacobian, newton_euler, numerical_ik, verify
 from scara.cli import main
 from scara.model import Robot
 
@@ -158,6 +158,32 @@ def test_verify_fails_on_a_slightly_wrong_newton_euler(monkeypatch):
     failed = {(r.quantity, r.methods) for r in verify.run_checks(200) if not r.passed}
     assert failed == {("tau", "own Newton-Euler vs Pinocchio RNEA"),
                       ("tau", "closed form vs own Newton-Euler")}
+
+
+def test_verify_fails_on_a_slightly_wrong_jacobian(monkeypatch):
+    """1e-9 m/rad in one entry of the closed-form J_base fails the rows that use it."""
+    real = jacobian.geometric_jacobian
+
+    def off(q, geometry=None):
+        J = real(q, geometry)
+        J[..., 1, 0] += 1e-9
+        return J
+
+    monkeypatch.setattr(jacobian, "geometric_jacobian", off)
+    failed = {r.quantity for r in verify.run_checks(200) if not r.passed}
+    # J_task is rows of J_base: the finite-difference row fails too.
+    assert failed == {"J_base (6x4, base axes)", "J_task (x, y, z, yaw)"}
+
+
+def test_verify_fails_when_numerical_ik_stops_early(monkeypatch):
+    real = numerical_ik.solve_batch
+
+    def early(*args, **kwargs):
+        return real(*args, **{**kwargs, "max_iterations": 2})
+
+    monkeypatch.setattr(numerical_ik, "solve_batch", early)
+    failed = {r.quantity for r in verify.run_checks(200) if not r.passed}
+    assert failed == {"numerical IK reaches the target", "numerical IK = analytic"}
 
 
 def test_a_check_that_raises_is_a_failed_row(capsys, monkeypatch):
