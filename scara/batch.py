@@ -1,0 +1,198 @@
+"""Batched kernels: the closed forms over millions of rows, chunked, into ``out=`` arrays.
+
+Each function here takes a leading batch axis (N, ...) of float64 rows and fills an
+output array, optionally the caller's (``out=``), a chunk of rows at a time, so that
+no temporary is larger than a few times one chunk's output however large N is.
+
+Two backends compute the same formulas:
+
+- ``"numpy"``: the reference closed forms of :mod:`scara.kinematics` (and the other
+  closed-form modules) applied chunk by chunk. Always available.
+- ``"numba"``: compiled loops (:mod:`scara._numba_kernels`, ``numba`` with
+  ``cache=True``), the ``fast`` extra. They restate the same formulas row by row; the
+  test suite checks both backends against each other and against Pinocchio.
+
+``backend="auto"`` (the default) takes numba when it is installed, numpy otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+from scara.errors import InputError, ScaraError
+from scara.kinematics import (
+    BRANCH_MERGE_TOL,
+    REACH_TOL,
+    IKBatch,
+    ScaraGeometry,
+    default_geometry,
+    forward_kinematics,
+    inverse_kinematics_batch,
+)
+
+#: Rows per chunk of the numpy backend: its ~10 temporaries of one chunk stay in cache.
+CHUNK = 4096
+
+BACKENDS = ("auto", "numpy", "numba")
+
+
+class BackendError(ScaraError):
+    """A batch backend was asked for that is unknown or not installed.
+
+    Attributes:
+        backend: The name asked for.
+    """
+
+    def __init__(self, backend: str, reason: str) -> None:
+        self.backend = backend
+        super().__init__(f"backend {backend!r}: {reason}")
+
+
+@cache
+def numba_available() -> bool:
+    """True when the compiled kernels can be used (numba importable)."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def resolve_backend(backend: str) -> str:
+    """``"numpy"`` or ``"numba"`` for a requested backend.
+
+    Raises:
+        BackendError: Unknown name, or ``"numba"`` without numba installed.
+    """
+    if backend not in BACKENDS:
+        raise BackendError(backend, f"unknown (known: {', '.join(BACKENDS)})")
+    if backend == "auto":
+        return "numba" if numba_available() else "numpy"
+    if backend == "numba" and not numba_available():
+        raise BackendError(backend, "numba is not installed (pip install 'scara[fast]')")
+    return backend
+
+
+def _rows(name: str, value: Any, width: tuple[int, ...]) -> np.ndarray:
+    """A C-contiguous float64 (N, *width) array, refusing NaN and inf."""
+    array = np.ascontiguousarray(value, dtype=float)
+    if array.ndim != 1 + len(width) or array.shape[1:] != width:
+        shape = ", ".join(["N", *(str(w) for w in width)])
+        raise InputError(name, f"must have shape ({shape}), got {array.shape}")
+    if not np.isfinite(array).all():
+        row = int(np.flatnonzero(~np.isfinite(array.reshape(len(array), -1)).all(axis=1))[0])
+        raise InputError(name, f"row {row} is not finite: {array[row].tolist()}")
+    return array
+
+
+def _output(name: str, out: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
+    if out is None:
+        return np.empty(shape)
+    if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous:
+        raise InputError(name, f"out must be a C-contiguous float64 array of shape {shape}, "
+                         f"got {out.dtype} {out.shape}")
+    return out
+
+
+def _chunked(n: int, compute: Callable[[slice], None], chunk: int) -> None:
+    for start in range(0, n, chunk):
+        compute(slice(start, min(start + chunk, n)))
+
+
+# ------------------------------------------------------------------------------- FK
+
+
+def fk(q: np.ndarray, geometry: ScaraGeometry | None = None, out: np.ndarray | None = None,
+       backend: str = "auto", chunk: int = CHUNK) -> np.ndarray:
+    """Batched closed-form forward kinematics.
+
+    Args:
+        q: (N, 4) joint values (theta1, theta2, theta3 [rad], d4 [m]).
+        geometry: The SCARA's lengths; None for the report's.
+        out: Optional (N, 4, 4) float64 C-contiguous array to fill.
+        backend: ``"auto"``, ``"numpy"`` or ``"numba"``.
+        chunk: Rows per chunk (numpy backend).
+
+    Returns:
+        (N, 4, 4) T_base_tool [m] (``out`` when given).
+
+    Raises:
+        InputError: Wrong shapes or non-finite rows.
+        BackendError: Unknown or missing backend.
+    """
+    g = geometry or default_geometry()
+    q = _rows("q", q, (4,))
+    T = _output("T_base_tool", out, (len(q), 4, 4))
+    if resolve_backend(backend) == "numba":
+        from scara import _numba_kernels as nk
+
+        nk.fk(q, _fk_constants(g), T)
+        return T
+
+    def compute(s: slice) -> None:
+        T[s] = forward_kinematics(q[s], g)
+
+    _chunked(len(q), compute, chunk)
+    return T
+
+
+def _fk_constants(g: ScaraGeometry) -> np.ndarray:
+    return np.array([g.a1, g.a2, g.h, *g.theta_offsets, g.theta4, g.d4_offset])
+
+
+# ------------------------------------------------------------------------------- IK
+
+
+def ik(pose: np.ndarray, geometry: ScaraGeometry | None = None,
+       d4_range: tuple[float, float] | None = None, backend: str = "auto",
+       chunk: int = CHUNK, reach_tol: float = REACH_TOL,
+       merge_tol: float = BRANCH_MERGE_TOL) -> IKBatch:
+    """Batched analytic IK, both branches, with masks (never raises on reach).
+
+    The same semantics as :func:`scara.kinematics.inverse_kinematics_batch`.
+
+    Args:
+        pose: (N, 4) targets (x, y, z [m], yaw [rad]) in the base frame.
+        geometry: The SCARA's lengths and limits; None for the report's.
+        d4_range: Allowed joint-4 range (lower, upper) [m]; None allows any d4.
+        backend: ``"auto"``, ``"numpy"`` or ``"numba"``.
+        chunk: Rows per chunk (numpy backend).
+        reach_tol: Slack on the annulus' radii [m].
+        merge_tol: Angle from theta2 = 0 or pi below which the branches merge [rad].
+
+    Returns:
+        q (N, 2, 4), reachable (N,), singular (N,), within_limits (N, 2, 4).
+
+    Raises:
+        InputError: Wrong shape or non-finite rows.
+        BackendError: Unknown or missing backend.
+    """
+    g = geometry or default_geometry()
+    pose = _rows("pose", pose, (4,))
+    n = len(pose)
+    q = np.empty((n, 2, 4))
+    reachable = np.empty(n, dtype=bool)
+    singular = np.empty(n, dtype=bool)
+    within = np.empty((n, 2, 4), dtype=bool)
+    if resolve_backend(backend) == "numba":
+        from scara import _numba_kernels as nk
+
+        lo, hi = (-math.inf, math.inf) if d4_range is None else d4_range
+        constants = np.array([*_fk_constants(g), lo, hi, reach_tol, merge_tol])
+        nk.ik(pose, constants, np.array(g.lower), np.array(g.upper), q, reachable, singular,
+              within)
+        return IKBatch(q=q, reachable=reachable, singular=singular, within_limits=within)
+
+    def compute(s: slice) -> None:
+        part = inverse_kinematics_batch(pose[s], g, d4_range=d4_range, reach_tol=reach_tol,
+                                        merge_tol=merge_tol)
+        q[s], reachable[s], singular[s], within[s] = (part.q, part.reachable, part.singular,
+                                                      part.within_limits)
+
+    _chunked(n, compute, chunk)
+    return IKBatch(q=q, reachable=reachable, singular=singular, within_limits=within)
