@@ -19,7 +19,8 @@ _TWO_PI = 2.0 * math.pi
 @njit(cache=True, nogil=True)
 def _wrap(angle: float) -> float:
     """Into (-pi, pi], as :func:`scara.kinematics.wrap_angle`."""
-    return math.pi - ((math.pi - angle) % _TWO_PI)
+    wrapped = math.pi - ((math.pi - angle) % _TWO_PI)
+    return math.pi if wrapped <= -math.pi else wrapped  # a rounding can give -pi
 
 
 @njit(cache=True, nogil=True)
