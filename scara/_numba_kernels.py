@@ -90,3 +90,50 @@ def ik(pose: np.ndarray, c: np.ndarray, lower: np.ndarray, upper: np.ndarray, q:
                 within[i, k, j] = lower[j] <= v <= upper[j]
         reachable[i] = ok
         singular[i] = edge and ok
+
+
+@njit(cache=True, nogil=True)
+def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, c: np.ndarray,
+                     tau: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Joint torques M ddq + V + G of each row, as :func:`scara.dynamics.inverse_dynamics`.
+
+    c = (a1, a2, theta offsets 1-3, F1 (2), F2 (2), W34 (2), C11, C22, C33, m4,
+    gravity (3)); the names are those of :mod:`scara.dynamics`' derivation.
+    """
+    a1, a2, o1, o2, o3 = c[0], c[1], c[2], c[3], c[4]
+    F1x, F1y, F2x, F2y, Wx, Wy = c[5], c[6], c[7], c[8], c[9], c[10]
+    C11, C22, C33, m4, gx, gy, gz = c[11], c[12], c[13], c[14], c[15], c[16], c[17]
+    for i in range(q.shape[0]):
+        t1, t2, t3 = q[i, 0] + o1, q[i, 1] + o2, q[i, 2] + o3
+        c2, s2 = math.cos(t2), math.sin(t2)
+        c3, s3 = math.cos(t3), math.sin(t3)
+        c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
+        # f(t; F) = Fx cos t - Fy sin t and its derivative -Fx sin t - Fy cos t
+        P, dP = a1 * (F2x * c2 - F2y * s2), a1 * (-F2x * s2 - F2y * c2)
+        Q, dQ = a1 * (Wx * c23 - Wy * s23), a1 * (-Wx * s23 - Wy * c23)
+        S, dS = a2 * (Wx * c3 - Wy * s3), a2 * (-Wx * s3 - Wy * c3)
+        m11 = C11 + 2.0 * (P + Q + S)
+        m12 = C22 + P + Q + 2.0 * S
+        m13 = C33 + Q + S
+        m22 = C22 + 2.0 * S
+        m23 = C33 + S
+        w1, w2, w3 = dq[i, 0], dq[i, 1], dq[i, 2]
+        a, b, cc = ddq[i, 0], ddq[i, 1], ddq[i, 2]
+        # V_i = sum_jk c_ijk dq_j dq_k with the non-zero Christoffel symbols of the
+        # module docstring of scara.dynamics (c_ijk = c_ikj).
+        pq, qs = dP + dQ, dQ + dS
+        v1 = pq * (w2 * w2 + 2.0 * w1 * w2) + qs * (w3 * w3 + 2.0 * w1 * w3 + 2.0 * w2 * w3)
+        v2 = -pq * w1 * w1 - dQ * w1 * w3 + dS * (w3 * w3 + 2.0 * w2 * w3)
+        v3 = -qs * w1 * w1 - dS * (w2 * w2 + 2.0 * w1 * w2)
+        # G_j = g_x Phi_j,y - g_y Phi_j,x, Phi_j the first moment about joint j's axis
+        t12, t123 = t1 + t2, t1 + t2 + t3
+        ct1, st1 = math.cos(t1), math.sin(t1)
+        ct12, st12 = math.cos(t12), math.sin(t12)
+        ct123, st123 = math.cos(t123), math.sin(t123)
+        p3x, p3y = Wx * ct123 - Wy * st123, Wx * st123 + Wy * ct123
+        p2x, p2y = F2x * ct12 - F2y * st12 + p3x, F2x * st12 + F2y * ct12 + p3y
+        p1x, p1y = F1x * ct1 - F1y * st1 + p2x, F1x * st1 + F1y * ct1 + p2y
+        tau[i, 0] = m11 * a + m12 * b + m13 * cc + v1 + gx * p1y - gy * p1x
+        tau[i, 1] = m12 * a + m22 * b + m23 * cc + v2 + gx * p2y - gy * p2x
+        tau[i, 2] = m13 * a + m23 * b + C33 * cc + v3 + gx * p3y - gy * p3x
+        tau[i, 3] = m4 * ddq[i, 3] + m4 * gz

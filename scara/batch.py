@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from scara import dynamics
 from scara.errors import InputError, ScaraError
 from scara.kinematics import (
     BRANCH_MERGE_TOL,
@@ -34,6 +35,7 @@ from scara.kinematics import (
     forward_kinematics,
     inverse_kinematics_batch,
 )
+from scara.params import RobotParams
 
 #: Rows per chunk of the numpy backend: its ~10 temporaries of one chunk stay in cache.
 CHUNK = 4096
@@ -196,3 +198,60 @@ def ik(pose: np.ndarray, geometry: ScaraGeometry | None = None,
 
     _chunked(n, compute, chunk)
     return IKBatch(q=q, reachable=reachable, singular=singular, within_limits=within)
+
+
+# ----------------------------------------------------------------------- dynamics
+
+
+def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                     params: RobotParams | None = None, out: np.ndarray | None = None,
+                     backend: str = "auto", chunk: int = CHUNK) -> np.ndarray:
+    """Batched closed-form inverse dynamics tau = M(q) ddq + V(q, dq) + G(q).
+
+    Args:
+        q: (N, 4) joint values [rad, m].
+        dq: (N, 4) joint velocities [rad/s, m/s].
+        ddq: (N, 4) joint accelerations [rad/s^2, m/s^2].
+        params: The robot; None for the report's.
+        out: Optional (N, 4) float64 C-contiguous array to fill.
+        backend: ``"auto"``, ``"numpy"`` or ``"numba"``.
+        chunk: Rows per chunk (numpy backend).
+
+    Returns:
+        (N, 4) tau [N m, N m, N m, N] (``out`` when given).
+
+    Raises:
+        InputError: Wrong shapes or non-finite rows.
+        BackendError: Unknown or missing backend.
+    """
+    p = dynamics.dynamics_params(params) if params is not None else _default_dynamics()
+    q = _rows("q", q, (4,))
+    dq = _rows("dq", dq, (4,))
+    ddq = _rows("ddq", ddq, (4,))
+    if not len(q) == len(dq) == len(ddq):
+        raise InputError("dq", f"q, dq and ddq must have the same rows, got {len(q)}, "
+                         f"{len(dq)}, {len(ddq)}")
+    tau = _output("tau", out, (len(q), 4))
+    if resolve_backend(backend) == "numba":
+        from scara import _numba_kernels as nk
+
+        nk.inverse_dynamics(q, dq, ddq, _dynamics_constants(p), tau)
+        return tau
+
+    def compute(s: slice) -> None:
+        tau[s] = dynamics.inverse_dynamics(q[s], dq[s], ddq[s], p)
+
+    _chunked(len(q), compute, chunk)
+    return tau
+
+
+@cache
+def _default_dynamics() -> dynamics.ScaraDynamicsParams:
+    return dynamics.dynamics_params()
+
+
+def _dynamics_constants(p: dynamics.ScaraDynamicsParams) -> np.ndarray:
+    """The numbers the compiled dynamics kernel needs, in one array (see its docstring)."""
+    g = p.geometry
+    return np.array([g.a1, g.a2, *g.theta_offsets, *p.F1, *p.F2, *p.W34, p.C11, p.C22, p.C33,
+                     p.mass[3], *p.gravity])
