@@ -137,3 +137,38 @@ def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, c: np.ndarr
         tau[i, 1] = m12 * a + m22 * b + m23 * cc + v2 + gx * p2y - gy * p2x
         tau[i, 2] = m13 * a + m23 * b + C33 * cc + v3 + gx * p3y - gy * p3x
         tau[i, 3] = m4 * ddq[i, 3] + m4 * gz
+
+
+@njit(cache=True, nogil=True)
+def jacobian(q: np.ndarray, c: np.ndarray, kind: int, out: np.ndarray
+             ) -> None:  # pragma: no cover - compiled
+    """Tool-origin Jacobians of each row, as :mod:`scara.jacobian`.
+
+    kind 0: J_base (6, 4), :func:`~scara.jacobian.geometric_jacobian`; 1: J_tool (6, 4),
+    :func:`~scara.jacobian.tool_jacobian`; 2: J_task (4, 4), rows x, y, z, yaw,
+    :func:`~scara.jacobian.task_jacobian`. c as for :func:`fk`. ``out`` is zeroed here.
+    """
+    a1, a2, o1, o2, o3, t4 = c[0], c[1], c[3], c[4], c[5], c[6]
+    yaw_row = 3 if kind == 2 else 5
+    for i in range(q.shape[0]):
+        J = out[i]
+        J[:, :] = 0.0
+        t1 = q[i, 0] + o1
+        t12 = t1 + q[i, 1] + o2
+        if kind == 1:  # tool axes: x4 = (c psi, s psi, 0), y4 = (s psi, -c psi, 0), z4 = -z0
+            psi = t12 + q[i, 2] + o3 - t4
+            alpha, beta = psi - t1, psi - t12
+            J[0, 0] = a1 * math.sin(alpha) + a2 * math.sin(beta)
+            J[1, 0] = -(a1 * math.cos(alpha) + a2 * math.cos(beta))
+            J[0, 1] = a2 * math.sin(beta)
+            J[1, 1] = -a2 * math.cos(beta)
+            J[2, 3] = 1.0
+            J[5, 0] = J[5, 1] = J[5, 2] = -1.0
+        else:
+            s1, c1, s12, c12 = math.sin(t1), math.cos(t1), math.sin(t12), math.cos(t12)
+            J[0, 0] = -a1 * s1 - a2 * s12
+            J[1, 0] = a1 * c1 + a2 * c12
+            J[0, 1] = -a2 * s12
+            J[1, 1] = a2 * c12
+            J[2, 3] = -1.0
+            J[yaw_row, 0] = J[yaw_row, 1] = J[yaw_row, 2] = 1.0

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from scara import dynamics
+from scara import jacobian as _jacobian
 from scara.errors import InputError, ScaraError
 from scara.kinematics import (
     BRANCH_MERGE_TOL,
@@ -198,6 +199,57 @@ def ik(pose: np.ndarray, geometry: ScaraGeometry | None = None,
 
     _chunked(n, compute, chunk)
     return IKBatch(q=q, reachable=reachable, singular=singular, within_limits=within)
+
+
+# ----------------------------------------------------------------------- Jacobians
+
+#: Jacobian kinds: name -> (kernel code, rows, reference closed form).
+_JACOBIANS: dict[str, tuple[int, int, Callable[..., np.ndarray]]] = {
+    "base": (0, 6, _jacobian.geometric_jacobian),
+    "tool": (1, 6, _jacobian.tool_jacobian),
+    "task": (2, 4, _jacobian.task_jacobian),
+}
+
+
+def jacobian(q: np.ndarray, kind: str = "base", geometry: ScaraGeometry | None = None,
+             out: np.ndarray | None = None, backend: str = "auto", chunk: int = CHUNK
+             ) -> np.ndarray:
+    """Batched closed-form Jacobians of the tool origin.
+
+    Args:
+        q: (N, 4) joint values [rad, m].
+        kind: ``"base"`` (J_base, (6, 4), base axes = LOCAL_WORLD_ALIGNED), ``"tool"``
+            (J_tool, (6, 4), tool axes = LOCAL) or ``"task"`` ((4, 4), rows x, y, z, yaw).
+        geometry: The SCARA's lengths; None for the report's.
+        out: Optional (N, rows, 4) float64 C-contiguous array to fill.
+        backend: ``"auto"``, ``"numpy"`` or ``"numba"``.
+        chunk: Rows per chunk (numpy backend).
+
+    Returns:
+        (N, 6, 4) or (N, 4, 4) [m/rad and 1 in the revolute columns, 1 and rad/m in the
+        prismatic one] (``out`` when given).
+
+    Raises:
+        InputError: Wrong shapes, unknown kind or non-finite rows.
+        BackendError: Unknown or missing backend.
+    """
+    if kind not in _JACOBIANS:
+        raise InputError("kind", f"must be one of {', '.join(_JACOBIANS)}, got {kind!r}")
+    code, rows, reference = _JACOBIANS[kind]
+    g = geometry or default_geometry()
+    q = _rows("q", q, (4,))
+    J = _output(f"J_{kind}", out, (len(q), rows, 4))
+    if resolve_backend(backend) == "numba":
+        from scara import _numba_kernels as nk
+
+        nk.jacobian(q, _fk_constants(g), code, J)
+        return J
+
+    def compute(s: slice) -> None:
+        J[s] = reference(q[s], g)
+
+    _chunked(len(q), compute, chunk)
+    return J
 
 
 # ----------------------------------------------------------------------- dynamics

@@ -9,13 +9,14 @@ wrap.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from scara.errors import InputError, JointLimitError, ParameterError
-from scara.kinematics import as_finite
+from scara.kinematics import ScaraGeometry, as_finite, scara_geometry
 from scara.params import RobotParams, default_params
 from scara.urdf import generate_urdf
 
@@ -67,6 +68,15 @@ class Robot:
             raise ParameterError(str(urdf_path or self.params.path), "robot.tool_frame",
                                  f"no frame {self.params.tool_frame!r} in the URDF")
         self.tool_frame_id = self.model.getFrameId(self.params.tool_frame)
+
+    @cached_property
+    def geometry(self) -> ScaraGeometry:
+        """The closed forms' lengths and limits of this robot (computed once).
+
+        Raises:
+            ParameterError: The robot is not a 3RP SCARA.
+        """
+        return scara_geometry(self.params)
 
     @property
     def nq(self) -> int:

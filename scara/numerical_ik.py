@@ -60,7 +60,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -76,7 +77,6 @@ from scara.kinematics import (
     inverse_kinematics,
     matrix_from_pose,
     pose_from_matrix,
-    scara_geometry,
     wrap_angle,
 )
 
@@ -154,14 +154,12 @@ class NumericalIKResult:
             rad in one 2-norm, 1 m ~ 1 rad].
         position_errors: (k + 1,) |p - p_target| along the same iterates [m].
         yaw_errors: (k + 1,) |wrap(yaw - yaw_target)| [rad].
-        branch: +1 or -1 when q equals that analytic solution (``inverse_kinematics``,
-            angles wrapped, within ``BRANCH_TOL``); None if it equals neither (or the
-            solve failed).
-        branch_label: The analytic solution's label (says "singular" on the edge).
         fallback_steps: Newton steps replaced by the damped fallback on the singularity.
         escapes: Escapes from a singular stationary point (at most ``MAX_ESCAPES``).
         violations: Joints outside their limits (only possible with limits="ignore").
         q0: (4,) the initial guess as given [rad, m].
+        pose: (4,) the target (x, y, z [m], yaw [rad]).
+        geometry: The lengths and limits the solve used (for :attr:`branch`).
     """
 
     q: np.ndarray
@@ -172,12 +170,33 @@ class NumericalIKResult:
     residuals: np.ndarray
     position_errors: np.ndarray
     yaw_errors: np.ndarray
-    branch: int | None
-    branch_label: str | None
     fallback_steps: int
     escapes: int
     violations: tuple[str, ...]
     q0: np.ndarray
+    pose: np.ndarray = field(repr=False, default_factory=lambda: np.full(4, np.nan))
+    geometry: ScaraGeometry | None = field(repr=False, default=None)
+
+    @cached_property
+    def _branch(self) -> tuple[int | None, str | None]:
+        if not self.success:
+            return None, None
+        return analytic_branch(self.q, self.pose, self.geometry)
+
+    @property
+    def branch(self) -> int | None:
+        """The analytic branch q equals: +1, -1, or None.
+
+        +1 or -1 when q equals that solution of ``inverse_kinematics`` (angles wrapped,
+        within ``BRANCH_TOL``); None if it equals neither or the solve failed. Computed
+        on first use (it costs an analytic IK).
+        """
+        return self._branch[0]
+
+    @property
+    def branch_label(self) -> str | None:
+        """The analytic solution's label (says "singular" on the edge), or None."""
+        return self._branch[1]
 
     @property
     def residual(self) -> float:
@@ -244,27 +263,6 @@ _Evaluator = Callable[[np.ndarray, np.ndarray],
                       tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
 
 
-def _pinocchio_evaluator(robot: Robot, pose: np.ndarray) -> _Evaluator:
-    """Residuals and Jacobians from Pinocchio, one target ``pose`` (x, y, z, yaw)."""
-    import pinocchio as pin
-
-    R_target = matrix_from_pose(pose)[:3, :3]
-
-    def evaluate(q: np.ndarray, idx: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        n = q.shape[0]
-        e4, e6 = np.empty((n, 4)), np.empty((n, 6))
-        J6 = robot.jacobian(q)
-        for k in range(n):
-            T = robot.tool_pose(q[k])
-            e4[k, :3] = e6[k, :3] = T[:3, 3] - pose[:3]
-            e4[k, 3] = wrap_angle(math.atan2(T[1, 0], T[0, 0]) - pose[3])
-            e6[k, 3:] = pin.log3(T[:3, :3] @ R_target.T)
-        return e4, J6[:, TASK_ROWS], e6, J6
-
-    return evaluate
-
-
 def _closed_form_evaluator(g: ScaraGeometry, poses: np.ndarray) -> _Evaluator:
     """Residuals and Jacobians from the closed forms, targets ``poses`` (N, 4).
 
@@ -327,7 +325,6 @@ class _Run:
     iterations: np.ndarray
     fallbacks: np.ndarray
     escapes: np.ndarray
-    history: list[list[np.ndarray]]
 
 
 def _bounded(g: ScaraGeometry) -> np.ndarray:
@@ -349,7 +346,7 @@ def _free_columns(q: np.ndarray, h: np.ndarray, g: ScaraGeometry) -> np.ndarray:
 
 def _iterate(evaluate: _Evaluator, q0: np.ndarray, method: str, g: ScaraGeometry,
              tol_position: float, tol_yaw: float, max_iterations: int, limits: str,
-             position_weight: float, record: bool) -> _Run:
+             position_weight: float) -> _Run:
     """Run one method on N targets at once; rows stop independently."""
     n = q0.shape[0]
     w4 = np.array([position_weight] * 3 + [1.0])
@@ -363,7 +360,6 @@ def _iterate(evaluate: _Evaluator, q0: np.ndarray, method: str, g: ScaraGeometry
     fallbacks = np.zeros(n, dtype=int)
     escapes = np.zeros(n, dtype=int)
     mu = np.full(n, DLS_MU0)
-    history: list[list[np.ndarray]] = [[e4[k].copy()] for k in range(n)] if record else []
     for _ in range(max_iterations):
         act = np.flatnonzero(status == _RUNNING)
         if act.size == 0:
@@ -428,14 +424,209 @@ def _iterate(evaluate: _Evaluator, q0: np.ndarray, method: str, g: ScaraGeometry
         idx = act[accept]
         q[idx], e4[idx], J4[idx], e6[idx], J6[idx] = (q_new[accept], e4n[accept], J4n[accept],
                                                       e6n[accept], J6n[accept])
-        if record:
-            for k in idx:
-                history[k].append(e4[k].copy())
         status[idx[_converged(e4[idx], tol_position, tol_yaw)]] = _CONVERGED
         status[act[stalled]] = _STALLED
     status[status == _RUNNING] = _MAX_ITERATIONS
     return _Run(q=q, e4=e4, status=status, iterations=iterations, fallbacks=fallbacks,
-                escapes=escapes, history=history)
+                escapes=escapes)
+
+
+# ------------------------------------------------------------------ one target, scalar
+#
+# solve() runs the iteration of _iterate for one target in plain Python floats: at four
+# unknowns, numpy's per-call overhead (about 1 us a call, ~40 calls a step) would cost
+# ten times Pinocchio's own work. The test suite checks that both give the same steps.
+
+Vector = list[float]
+Matrix = list[list[float]]
+
+
+class _PinocchioTarget:
+    """Residual and Jacobian of one target on Pinocchio, one configuration at a time.
+
+    One ``computeFrameJacobian`` (which also runs the forward kinematics) and one
+    ``updateFramePlacement`` a call.
+    """
+
+    def __init__(self, robot: Robot, pose: np.ndarray) -> None:
+        import pinocchio as pin
+
+        self.pin = pin
+        self.model, self.data, self.frame = robot.model, robot.data, robot.tool_frame_id
+        self.world_aligned = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self.pose = [float(v) for v in pose]
+        self.R_target_T = matrix_from_pose(pose)[:3, :3].T
+
+    def __call__(self, q: Vector, six: bool) -> tuple[Vector, Matrix, Vector, Matrix]:
+        """(e4, J_task, e6, J_base) at q; e6 and J_base are empty unless ``six``."""
+        pin = self.pin
+        J = pin.computeFrameJacobian(self.model, self.data, np.array(q), self.frame,
+                                     self.world_aligned).tolist()
+        placement = pin.updateFramePlacement(self.model, self.data, self.frame)
+        x, y, z = placement.translation.tolist()
+        R = placement.rotation
+        px, py, pz, yaw = self.pose
+        e4 = [x - px, y - py, z - pz, _wrap(math.atan2(R[1, 0], R[0, 0]) - yaw)]
+        J4 = [J[0], J[1], J[2], J[5]]
+        if not six:
+            return e4, J4, [], []
+        e6 = e4[:3] + pin.log3(R @ self.R_target_T).tolist()
+        return e4, J4, e6, J
+
+
+def _wrap(angle: float) -> float:
+    """:func:`scara.kinematics.wrap_angle` of one float, into (-pi, pi]."""
+    wrapped = math.pi - (math.pi - angle) % (2.0 * math.pi)
+    return math.pi if wrapped <= -math.pi else wrapped
+
+
+def _solve4(A: Matrix, b: Vector) -> Vector:
+    """Solve A x = b: Gaussian elimination with partial pivoting, A 4 x 4 and regular."""
+    M = [A[0] + [b[0]], A[1] + [b[1]], A[2] + [b[2]], A[3] + [b[3]]]
+    for k in range(4):
+        pivot, best = k, abs(M[k][k])
+        for r in range(k + 1, 4):
+            if abs(M[r][k]) > best:
+                pivot, best = r, abs(M[r][k])
+        if pivot != k:
+            M[k], M[pivot] = M[pivot], M[k]
+        Mk = M[k]
+        inv = 1.0 / Mk[k]
+        for r in range(k + 1, 4):
+            Mr = M[r]
+            f = Mr[k] * inv
+            if f != 0.0:
+                for c in range(k + 1, 5):
+                    Mr[c] -= f * Mk[c]
+    x3 = M[3][4] / M[3][3]
+    x2 = (M[2][4] - M[2][3] * x3) / M[2][2]
+    x1 = (M[1][4] - M[1][2] * x2 - M[1][3] * x3) / M[1][1]
+    x0 = (M[0][4] - M[0][1] * x1 - M[0][2] * x2 - M[0][3] * x3) / M[0][0]
+    return [x0, x1, x2, x3]
+
+
+def _damped4(J: Matrix, e: Vector, lam: float) -> Vector:
+    """-(J^T J + lam I)^-1 J^T e for a 4 x 4 J."""
+    c0, c1, c2, c3 = ([J[0][i], J[1][i], J[2][i], J[3][i]] for i in range(4))
+    cols = (c0, c1, c2, c3)
+    A = [[0.0] * 4 for _ in range(4)]
+    g = [0.0] * 4
+    for i in range(4):
+        ci = cols[i]
+        for j in range(i, 4):
+            cj = cols[j]
+            A[i][j] = A[j][i] = ci[0] * cj[0] + ci[1] * cj[1] + ci[2] * cj[2] + ci[3] * cj[3]
+        A[i][i] += lam
+        g[i] = ci[0] * e[0] + ci[1] * e[1] + ci[2] * e[2] + ci[3] * e[3]
+    x = _solve4(A, g)
+    return [-x[0], -x[1], -x[2], -x[3]]
+
+
+def _iterate_one(evaluate: _PinocchioTarget, q0: np.ndarray, method: str, g: ScaraGeometry,
+                 tol_position: float, tol_yaw: float, max_iterations: int, limits: str,
+                 position_weight: float) -> tuple[np.ndarray, str, int, int, int,
+                                                  list[Vector]]:
+    """:func:`_iterate` for one target, step for step, in Python floats.
+
+    Returns (q, status, iterations, fallback steps, escapes, residual history).
+    """
+    w = [position_weight] * 3 + [1.0]
+    weighted = position_weight != 1.0
+    six = method == "pinv"
+    lower, upper = list(g.lower), list(g.upper)
+    narrow = any(lo > -math.pi or hi < math.pi for lo, hi in zip(lower[:3], upper[:3],
+                                                                  strict=True))
+    bounded = _bounded(g).tolist()
+    clamp = limits == "clamp"
+    offset2 = g.theta_offsets[1]
+
+    def project(q: Vector) -> Vector:
+        out = [_wrap(q[0]), _wrap(q[1]), _wrap(q[2]), q[3]]
+        if narrow:
+            out[:3] = _fit_revolute_limits(np.array([out[:3]]), g)[0].tolist()
+        if clamp:
+            out = [min(max(v, lo), hi) for v, lo, hi in zip(out, lower, upper, strict=True)]
+        return out
+
+    def converged(e: Vector) -> bool:
+        return math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) <= tol_position and abs(
+            e[3]) <= tol_yaw
+
+    def norm(v: Vector) -> float:
+        return math.sqrt(sum(x * x for x in v))
+
+    q = project([float(v) for v in q0])
+    e4, J4, e6, J6 = evaluate(q, six)
+    status = _CONVERGED if converged(e4) else _RUNNING
+    iterations = fallbacks = escapes = 0
+    mu = DLS_MU0
+    history = [e4]
+    for _ in range(max_iterations):
+        if status != _RUNNING:
+            break
+        if weighted:
+            ea = [e * wi for e, wi in zip(e4, w, strict=True)]
+            Ja = [[v * w[r] for v in J4[r]] for r in range(4)]
+        else:
+            ea, Ja = e4, J4
+        t2 = q[1] + offset2
+        singular = abs(math.sin(t2)) < SINGULAR_TOL
+        if method == "newton":
+            if singular:
+                h = _damped4(Ja, ea, NEWTON_FALLBACK_DAMPING)
+                fallbacks += 1
+            else:
+                h = [-v for v in _solve4(Ja, ea)]
+        elif method == "pinv":
+            w6 = np.array([position_weight] * 3 + [1.0] * 3)
+            h = (-(np.linalg.pinv(np.array(J6) * w6[:, None], rcond=PINV_RCOND)
+                   @ (np.array(e6) * w6))).tolist()
+        else:
+            lam = mu * norm(ea)
+            h = _damped4(Ja, ea, lam)
+            if clamp:
+                free = [not (bounded[i] and ((q[i] <= lower[i] and h[i] < 0.0)
+                                             or (q[i] >= upper[i] and h[i] > 0.0)))
+                        for i in range(4)]
+                if not all(free):
+                    Ja = [[v if free[c] else 0.0 for c, v in enumerate(row)] for row in Ja]
+                    h = [v if free[i] else 0.0 for i, v in enumerate(_damped4(Ja, ea, lam))]
+        q_new = project([qi + hi for qi, hi in zip(q, h, strict=True)])
+        d = [b - a for a, b in zip(q, q_new, strict=True)]
+        stuck = max(abs(_wrap(d[0])), abs(_wrap(d[1])), abs(_wrap(d[2])), abs(d[3])) <= STALL_STEP
+        escape = False
+        if singular and escapes < MAX_ESCAPES:  # only a singular stationary point escapes
+            gradient = norm([sum(Ja[r][c] * ea[r] for r in range(4)) for c in range(4)])
+            scale = math.sqrt(sum(v * v for row in Ja for v in row)) * norm(ea)
+            escape = stuck or gradient <= STATIONARY_RTOL * scale
+        if escape:
+            move = SINGULAR_ESCAPE * (1.0 if math.cos(t2) >= 0.0 else -1.0)
+            q_new = project([q[0], q[1] + move, q[2] - move, q[3]])
+            stuck = False
+            escapes += 1
+        iterations += 1
+        e4n, J4n, e6n, J6n = evaluate(q_new, six)
+        accept = True
+        if method == "dls":
+            cost = sum(v * v for v in ea)
+            model = [ea[r] + sum(Ja[r][c] * h[c] for c in range(4)) for r in range(4)]
+            predicted = cost - sum(v * v for v in model)
+            actual = cost - sum((v * wi) ** 2 for v, wi in zip(e4n, w, strict=True))
+            rho = actual / predicted if predicted > 0.0 else -math.inf
+            accept = rho > DLS_ACCEPT or escape
+            mu = mu / 4.0 if rho > 0.75 else mu * 4.0 if rho < 0.25 else mu
+            mu = min(max(mu, DLS_MU_MIN), DLS_MU_MAX)
+        stalled = stuck and not escape
+        if accept and not stalled:
+            q, e4, J4, e6, J6 = q_new, e4n, J4n, e6n, J6n
+            history.append(e4)
+            if converged(e4):
+                status = _CONVERGED
+        if stalled:
+            status = _STALLED
+    if status == _RUNNING:
+        status = _MAX_ITERATIONS
+    return np.array(q), status, iterations, fallbacks, escapes, history
 
 
 # ------------------------------------------------------------------ public API
@@ -450,7 +641,12 @@ def _check_options(method: str, tol_position: float, tol_yaw: float, max_iterati
     tols = []
     for name, value in (("tol_position", tol_position), ("tol_yaw", tol_yaw),
                         ("position_weight", position_weight)):
-        v = float(as_finite(name, value, ()))
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise InputError(name, f"must be a number, got {value!r}") from None
+        if not math.isfinite(v):
+            raise InputError(name, f"must be finite, got {v!r}")
         if v <= 0.0:
             raise InputError(name, f"must be positive, got {v!r}")
         tols.append(v)
@@ -544,23 +740,21 @@ def solve(target: object, q0: object = None, method: Method | str = "dls", *,
     if start.shape != (4,):
         raise InputError("q0", f"must have shape (4,), got {start.shape}")
     robot = robot or _default_robot()
-    g = scara_geometry(robot.params)
-    run = _iterate(_pinocchio_evaluator(robot, pose), start[None, :].copy(), method, g,
-                   tol_p, tol_y, cap, limits, weight, record=True)
-    history = np.array(run.history[0])
-    q = run.q[0].copy()
-    success = run.status[0] == _CONVERGED
-    branch, label = analytic_branch(q, pose, g) if success else (None, None)
+    g = robot.geometry
+    q, status, iterations, fallbacks, escapes, steps = _iterate_one(
+        _PinocchioTarget(robot, pose), start, method, g, tol_p, tol_y, cap, limits, weight)
+    history = np.array(steps)
+    success = status == _CONVERGED
     violations = tuple(name for name, v, lo, hi in zip(g.names, q, g.lower, g.upper, strict=True)
                        if not lo <= v <= hi)
     return NumericalIKResult(
-        q=q, success=bool(success), status=str(run.status[0]), method=method,
-        iterations=int(run.iterations[0]),
+        q=q, success=bool(success), status=status, method=method,
+        iterations=iterations,
         residuals=np.linalg.norm(history, axis=-1),
         position_errors=np.linalg.norm(history[:, :3], axis=-1),
         yaw_errors=np.abs(history[:, 3]),
-        branch=branch, branch_label=label, fallback_steps=int(run.fallbacks[0]),
-        escapes=int(run.escapes[0]), violations=violations, q0=start.copy(),
+        fallback_steps=fallbacks, escapes=escapes, violations=violations, q0=start.copy(),
+        pose=pose, geometry=g,
     )
 
 
@@ -605,7 +799,7 @@ def solve_batch(targets: object, q0: object = None, method: Method | str = "dls"
     batch = poses.shape[:-1]
     flat_poses = poses.reshape(-1, 4)
     run = _iterate(_closed_form_evaluator(g, flat_poses), start.reshape(-1, 4).copy(), method,
-                   g, tol_p, tol_y, cap, limits, weight, record=False)
+                   g, tol_p, tol_y, cap, limits, weight)
     return NumericalIKBatch(
         q=run.q.reshape(*batch, 4),
         success=(run.status == _CONVERGED).reshape(batch),
