@@ -172,3 +172,234 @@ def jacobian(q: np.ndarray, c: np.ndarray, kind: int, out: np.ndarray
             J[1, 1] = a2 * c12
             J[2, 3] = -1.0
             J[yaw_row, 0] = J[yaw_row, 1] = J[yaw_row, 2] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def _solve4(A: np.ndarray, b: np.ndarray, M: np.ndarray, x: np.ndarray
+            ) -> None:  # pragma: no cover - compiled
+    """Solve A x = b (4 x 4, regular): Gaussian elimination with partial pivoting.
+
+    M (4, 5) is scratch space; A and b are left unchanged.
+    """
+    for r in range(4):
+        for k in range(4):
+            M[r, k] = A[r, k]
+        M[r, 4] = b[r]
+    for k in range(4):
+        pivot = k
+        for r in range(k + 1, 4):
+            if abs(M[r, k]) > abs(M[pivot, k]):
+                pivot = r
+        if pivot != k:
+            for col in range(5):
+                M[k, col], M[pivot, col] = M[pivot, col], M[k, col]
+        for r in range(k + 1, 4):
+            f = M[r, k] / M[k, k]
+            if f != 0.0:
+                for col in range(k + 1, 5):
+                    M[r, col] -= f * M[k, col]
+    for k in range(3, -1, -1):
+        s = M[k, 4]
+        for col in range(k + 1, 4):
+            s -= M[k, col] * x[col]
+        x[k] = s / M[k, k]
+
+
+@njit(cache=True, nogil=True)
+def _damped4(J: np.ndarray, e: np.ndarray, lam: float, A: np.ndarray, g: np.ndarray,
+             M: np.ndarray, h: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Damped step h = -(J^T J + lam I)^-1 J^T e (4 x 4); A, g, M scratch."""
+    for i in range(4):
+        gi = 0.0
+        for r in range(4):
+            gi += J[r, i] * e[r]
+        g[i] = gi
+        for j in range(4):
+            a = 0.0
+            for r in range(4):
+                a += J[r, i] * J[r, j]
+            A[i, j] = a
+        A[i, i] += lam
+    _solve4(A, g, M, h)
+    for i in range(4):
+        h[i] = -h[i]
+
+
+@njit(cache=True, nogil=True)
+def _evaluate(q: np.ndarray, target: np.ndarray, c: np.ndarray, e4: np.ndarray,
+              J4: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Task residual and Jacobian from the closed forms (numerical_ik's evaluator)."""
+    a1, a2, h, o1, o2, o3, t4, d4off = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    t1 = q[0] + o1
+    t12 = t1 + q[1] + o2
+    psi = t12 + q[2] + o3 - t4
+    s1, c1, s12, c12 = math.sin(t1), math.cos(t1), math.sin(t12), math.cos(t12)
+    e4[0] = a1 * c1 + a2 * c12 - target[0]
+    e4[1] = a1 * s1 + a2 * s12 - target[1]
+    e4[2] = h - (q[3] + d4off) - target[2]
+    e4[3] = _wrap(math.atan2(math.sin(psi), math.cos(psi)) - target[3])
+    J4[:, :] = 0.0
+    J4[0, 0], J4[0, 1] = -a1 * s1 - a2 * s12, -a2 * s12
+    J4[1, 0], J4[1, 1] = a1 * c1 + a2 * c12, a2 * c12
+    J4[2, 3] = -1.0
+    J4[3, 0] = J4[3, 1] = J4[3, 2] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def _project(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, narrow: bool,
+             clamp: bool, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Wrap (and shift into narrow limits), then clamp: numerical_ik._project."""
+    for i in range(3):
+        a = _wrap(q[i])
+        if narrow and not (lower[i] <= a <= upper[i]):
+            if lower[i] <= a + _TWO_PI <= upper[i]:
+                a += _TWO_PI
+            elif lower[i] <= a - _TWO_PI <= upper[i]:
+                a -= _TWO_PI
+        out[i] = a
+    out[3] = q[3]
+    if clamp:
+        for i in range(4):
+            out[i] = min(max(out[i], lower[i]), upper[i])
+
+
+@njit(cache=True, nogil=True)
+def _converged(e: np.ndarray, tol_p: float, tol_y: float) -> bool:  # pragma: no cover
+    return math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) <= tol_p and abs(e[3]) <= tol_y
+
+
+@njit(cache=True, nogil=True)
+def numerical_ik(poses: np.ndarray, q0: np.ndarray, method: int, c: np.ndarray,
+                 lower: np.ndarray, upper: np.ndarray, bounded: np.ndarray,
+                 options: np.ndarray, q_out: np.ndarray, status: np.ndarray,
+                 iterations: np.ndarray, fallbacks: np.ndarray, escapes: np.ndarray,
+                 e_out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Newton or damped least squares on each row, as :func:`scara.numerical_ik._iterate`.
+
+    method: 0 newton, 2 dls (the pseudo-inverse stays vectorised numpy). c as for
+    :func:`fk`. options = (tol_position, tol_yaw, max_iterations, clamp (1/0),
+    position_weight, narrow (1/0), SINGULAR_TOL, NEWTON_FALLBACK_DAMPING, DLS_MU0,
+    DLS_MU_MIN, DLS_MU_MAX, DLS_ACCEPT, STALL_STEP, STATIONARY_RTOL, SINGULAR_ESCAPE,
+    MAX_ESCAPES). status: 0 converged, 1 max_iterations, 2 stalled.
+    """
+    tol_p, tol_y, cap = options[0], options[1], int(options[2])
+    clamp, weight, narrow = options[3] > 0.5, options[4], options[5] > 0.5
+    sing_tol, fallback_lam = options[6], options[7]
+    mu0, mu_min, mu_max, accept_ratio = options[8], options[9], options[10], options[11]
+    stall, stationary_rtol, escape_move = options[12], options[13], options[14]
+    max_escapes = int(options[15])
+    o2 = c[4]
+    w = np.array([weight, weight, weight, 1.0])
+    q, q_new, q_try = np.empty(4), np.empty(4), np.empty(4)
+    e4, e4n, ea, h = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    J4, J4n, Ja = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4))
+    A, g, M = np.empty((4, 4)), np.empty(4), np.empty((4, 5))
+    free = np.empty(4)
+    for i in range(poses.shape[0]):
+        target = poses[i]
+        _project(q0[i], lower, upper, narrow, clamp, q)
+        _evaluate(q, target, c, e4, J4)
+        running = not _converged(e4, tol_p, tol_y)
+        code = 0
+        its = falls = escs = 0
+        mu = mu0
+        for _ in range(cap):
+            if not running:
+                break
+            for r in range(4):
+                ea[r] = e4[r] * w[r]
+                for k in range(4):
+                    Ja[r, k] = J4[r, k] * w[r]
+            t2 = q[1] + o2
+            singular = abs(math.sin(t2)) < sing_tol
+            if method == 0:
+                if singular:
+                    _damped4(Ja, ea, fallback_lam, A, g, M, h)
+                    falls += 1
+                else:
+                    _solve4(Ja, ea, M, h)
+                    for k in range(4):
+                        h[k] = -h[k]
+            else:
+                lam = mu * math.sqrt(ea[0] ** 2 + ea[1] ** 2 + ea[2] ** 2 + ea[3] ** 2)
+                _damped4(Ja, ea, lam, A, g, M, h)
+                if clamp:
+                    held = False
+                    for k in range(4):
+                        free[k] = 1.0
+                        if bounded[k] and ((q[k] <= lower[k] and h[k] < 0.0)
+                                           or (q[k] >= upper[k] and h[k] > 0.0)):
+                            free[k] = 0.0
+                            held = True
+                    if held:
+                        for r in range(4):
+                            for k in range(4):
+                                Ja[r, k] *= free[k]
+                        _damped4(Ja, ea, lam, A, g, M, h)
+                        for k in range(4):
+                            h[k] *= free[k]
+            for k in range(4):
+                q_try[k] = q[k] + h[k]
+            _project(q_try, lower, upper, narrow, clamp, q_new)
+            step = abs(q_new[3] - q[3])
+            for k in range(3):
+                step = max(step, abs(_wrap(q_new[k] - q[k])))
+            stuck = step <= stall
+            escape = False
+            if singular and escs < max_escapes:
+                gradient = 0.0
+                for k in range(4):
+                    gk = 0.0
+                    for r in range(4):
+                        gk += Ja[r, k] * ea[r]
+                    gradient += gk * gk
+                scale = math.sqrt(np.sum(Ja * Ja) * np.sum(ea * ea))
+                escape = stuck or math.sqrt(gradient) <= stationary_rtol * scale
+            if escape:
+                move = escape_move if math.cos(t2) >= 0.0 else -escape_move
+                q_try[:] = q
+                q_try[1] += move
+                q_try[2] -= move
+                _project(q_try, lower, upper, narrow, clamp, q_new)
+                stuck = False
+                escs += 1
+            its += 1
+            _evaluate(q_new, target, c, e4n, J4n)
+            accept = True
+            if method == 2:
+                cost, predicted, actual = 0.0, 0.0, 0.0
+                for r in range(4):
+                    m = ea[r]
+                    for k in range(4):
+                        m += Ja[r, k] * h[k]
+                    cost += ea[r] * ea[r]
+                    predicted += m * m
+                    actual += (e4n[r] * w[r]) ** 2
+                predicted = cost - predicted
+                actual = cost - actual
+                rho = actual / predicted if predicted > 0.0 else -math.inf
+                accept = rho > accept_ratio or escape
+                if rho > 0.75:
+                    mu = mu / 4.0
+                elif rho < 0.25:
+                    mu = mu * 4.0
+                mu = min(max(mu, mu_min), mu_max)
+            stalled = stuck and not escape
+            if accept and not stalled:
+                q[:] = q_new
+                e4[:] = e4n
+                J4[:, :] = J4n
+                if _converged(e4, tol_p, tol_y):
+                    running = False
+                    code = 0
+            if stalled:
+                running = False
+                code = 2
+        if running:
+            code = 1
+        q_out[i] = q
+        status[i] = code
+        iterations[i] = its
+        fallbacks[i] = falls
+        escapes[i] = escs
+        e_out[i] = e4

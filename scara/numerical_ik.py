@@ -629,6 +629,35 @@ def _iterate_one(evaluate: _PinocchioTarget, q0: np.ndarray, method: str, g: Sca
     return np.array(q), status, iterations, fallbacks, escapes, history
 
 
+def _iterate_compiled(poses: np.ndarray, q0: np.ndarray, method: str, g: ScaraGeometry,
+                      tol_position: float, tol_yaw: float, max_iterations: int, limits: str,
+                      position_weight: float) -> _Run:
+    """:func:`_iterate` through the compiled row loop (numba)."""
+    from scara import _numba_kernels as nk
+    from scara.batch import _fk_constants
+
+    n = poses.shape[0]
+    narrow = any(lo > -math.pi or hi < math.pi for lo, hi in zip(g.lower[:3], g.upper[:3],
+                                                                  strict=True))
+    options = np.array([tol_position, tol_yaw, max_iterations, limits == "clamp",
+                        position_weight, narrow, SINGULAR_TOL, NEWTON_FALLBACK_DAMPING,
+                        DLS_MU0, DLS_MU_MIN, DLS_MU_MAX, DLS_ACCEPT, STALL_STEP,
+                        STATIONARY_RTOL, SINGULAR_ESCAPE, MAX_ESCAPES], dtype=float)
+    q = np.empty((n, 4))
+    code = np.empty(n, dtype=np.int64)
+    iterations = np.empty(n, dtype=np.int64)
+    fallbacks = np.empty(n, dtype=np.int64)
+    escapes = np.empty(n, dtype=np.int64)
+    e4 = np.empty((n, 4))
+    nk.numerical_ik(np.ascontiguousarray(poses), np.ascontiguousarray(q0, dtype=float),
+                    METHODS.index(method), _fk_constants(g), np.array(g.lower),
+                    np.array(g.upper), _bounded(g), options, q, code, iterations, fallbacks,
+                    escapes, e4)
+    names = np.array([_CONVERGED, _MAX_ITERATIONS, _STALLED], dtype=object)
+    return _Run(q=q, e4=e4, status=names[code], iterations=iterations, fallbacks=fallbacks,
+                escapes=escapes)
+
+
 # ------------------------------------------------------------------ public API
 
 
@@ -762,11 +791,16 @@ def solve_batch(targets: object, q0: object = None, method: Method | str = "dls"
                 geometry: ScaraGeometry | None = None,
                 tol_position: float = DEFAULT_TOL_POSITION, tol_yaw: float = DEFAULT_TOL_YAW,
                 max_iterations: int = DEFAULT_MAX_ITERATIONS,
-                limits: Limits | str = "clamp", position_weight: float = 1.0) -> NumericalIKBatch:
+                limits: Limits | str = "clamp", position_weight: float = 1.0,
+                backend: str = "auto") -> NumericalIKBatch:
     """Numerical IK of many targets at once, vectorised, on the closed forms.
 
     The iteration is :func:`solve`'s (same method, safeguards and options); only FK
     and the Jacobian come from :mod:`scara.kinematics` and :mod:`scara.jacobian`.
+    ``backend="numpy"`` runs it vectorised over the targets; ``"numba"`` (the
+    default when numba is installed) runs Newton and damped least squares in the
+    compiled row loop of :func:`scara._numba_kernels.numerical_ik`, the same steps in
+    compiled code (the pseudo-inverse, an SVD a step, stays numpy).
 
     Args:
         targets: (..., 4) poses (x, y, z [m], yaw [rad]).
@@ -779,12 +813,14 @@ def solve_batch(targets: object, q0: object = None, method: Method | str = "dls"
         max_iterations: Most steps tried per target (>= 1).
         limits: ``"clamp"`` or ``"ignore"``, as for :func:`solve`.
         position_weight: As for :func:`solve`.
+        backend: ``"auto"``, ``"numpy"`` or ``"numba"`` (see :mod:`scara.batch`).
 
     Returns:
         One entry a target, with the batch shape of ``targets``.
 
     Raises:
         InputError: Non-finite or misshapen inputs, or a bad option.
+        BackendError: Unknown or missing backend.
     """
     tol_p, tol_y, cap, weight = _check_options(method, tol_position, tol_yaw, max_iterations,
                                                limits, position_weight)
@@ -798,8 +834,15 @@ def solve_batch(targets: object, q0: object = None, method: Method | str = "dls"
                          f"{poses.shape}") from e
     batch = poses.shape[:-1]
     flat_poses = poses.reshape(-1, 4)
-    run = _iterate(_closed_form_evaluator(g, flat_poses), start.reshape(-1, 4).copy(), method,
-                   g, tol_p, tol_y, cap, limits, weight)
+    from scara.batch import resolve_backend
+
+    # The pseudo-inverse needs an SVD a step: compiled it is no faster, so it stays numpy.
+    if resolve_backend(backend) == "numba" and method != "pinv":
+        run = _iterate_compiled(flat_poses, start.reshape(-1, 4), method, g, tol_p, tol_y, cap,
+                                limits, weight)
+    else:
+        run = _iterate(_closed_form_evaluator(g, flat_poses), start.reshape(-1, 4).copy(),
+                       method, g, tol_p, tol_y, cap, limits, weight)
     return NumericalIKBatch(
         q=run.q.reshape(*batch, 4),
         success=(run.status == _CONVERGED).reshape(batch),
