@@ -123,7 +123,7 @@ def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, c: np.ndarr
         # module docstring of scara.dynamics (c_ijk = c_ikj).
         pq, qs = dP + dQ, dQ + dS
         v1 = pq * (w2 * w2 + 2.0 * w1 * w2) + qs * (w3 * w3 + 2.0 * w1 * w3 + 2.0 * w2 * w3)
-        v2 = -pq * w1 * w1 - dQ * w1 * w3 + dS * (w3 * w3 + 2.0 * w2 * w3)
+        v2 = -pq * w1 * w1 + dS * (w3 * w3 + 2.0 * w1 * w3 + 2.0 * w2 * w3)
         v3 = -qs * w1 * w1 - dS * (w2 * w2 + 2.0 * w1 * w2)
         # G_j = g_x Phi_j,y - g_y Phi_j,x, Phi_j the first moment about joint j's axis
         t12, t123 = t1 + t2, t1 + t2 + t3

@@ -86,7 +86,7 @@ S' = dS/dt3 (the same form)::
 non-zero c_ijk (c_ijk = c_ikj) are::
 
     c_112 = c_122 = P' + Q'        c_113 = c_123 = c_133 = Q' + S'
-    c_211 = -(P' + Q')             c_213 = -Q'/2      c_223 = c_233 = S'
+    c_211 = -(P' + Q')             c_213 = c_223 = c_233 = S'
     c_311 = -(Q' + S')             c_312 = c_322 = -S'
 
 **The velocity term** in the report's form: V = c(q) dq^2 + 2 B(q) (dq dq), where

@@ -8,6 +8,7 @@ wrap.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from functools import cached_property
 from pathlib import Path
@@ -68,6 +69,8 @@ class Robot:
             raise ParameterError(str(urdf_path or self.params.path), "robot.tool_frame",
                                  f"no frame {self.params.tool_frame!r} in the URDF")
         self.tool_frame_id = self.model.getFrameId(self.params.tool_frame)
+        self._q_shape = (int(self.model.nq),)
+        self._world_aligned = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
     @cached_property
     def geometry(self) -> ScaraGeometry:
@@ -87,6 +90,16 @@ class Robot:
     def link_names(self) -> list[str]:
         """Names of the links (base first), then the tool frame."""
         return [link.name for link in self.params.links] + [self.params.tool_frame]
+
+    def _single(self, q: object) -> bool:
+        """True when q is one finite float64 (nq,) array: the cheap common case.
+
+        Anything else (lists, batches, other dtypes, NaN) takes the general path, which
+        converts, checks and raises with the facts.
+        """
+        return (q.__class__ is np.ndarray and q.shape == self._q_shape
+                and q.dtype == np.float64
+                and all(map(math.isfinite, q.tolist())))
 
     def check_q(self, q: object, name: str = "q") -> np.ndarray:
         """Return ``q`` as a float (nq,) array.
@@ -113,11 +126,14 @@ class Robot:
                 for j, v in zip(self.params.moving_joints, q, strict=True)
                 if not j.lower <= v <= j.upper]
 
-    def tool_pose(self, q: object) -> np.ndarray:
+    def tool_pose(self, q: object, check: bool = True) -> np.ndarray:
         """Pose of the tool frame in the base frame, by Pinocchio.
 
         Args:
             q: (nq,) joint values [rad, m], or (N, nq) for a loop over N configurations.
+            check: False skips every input check for speed in a hot loop: q must
+                then be a finite float64 (nq,) array (anything else is Pinocchio's
+                error or garbage). The check costs about as much as Pinocchio's call.
 
         Returns:
             (4, 4) T_base_tool [m], or (N, 4, 4).
@@ -125,6 +141,9 @@ class Robot:
         Raises:
             InputError: Wrong shape or not finite.
         """
+        if not check or self._single(q):
+            pin.forwardKinematics(self.model, self.data, q)
+            return pin.updateFramePlacement(self.model, self.data, self.tool_frame_id).homogeneous
         return self.frame_pose(q, self.params.tool_frame)
 
     def frame_pose(self, q: object, frame: str) -> np.ndarray:
@@ -169,7 +188,7 @@ class Robot:
                              f"got {reference!r}") from None
 
     def jacobian(self, q: object, reference: str = "world_aligned",
-                 frame: str | None = None) -> np.ndarray:
+                 frame: str | None = None, check: bool = True) -> np.ndarray:
         """Frame Jacobian by Pinocchio (``computeFrameJacobian``).
 
         Args:
@@ -178,6 +197,9 @@ class Robot:
                 (LOCAL_WORLD_ALIGNED; J_base, the report's ^0J); ``"local"``: the same
                 twist in the frame's own axes (LOCAL; J_tool for the tool).
             frame: Frame name; None for the tool frame (``tool0``).
+            check: False skips every input check for speed in a hot loop: q must
+                then be a finite float64 (nq,) array (anything else is Pinocchio's
+                error or garbage). The check costs about as much as Pinocchio's call.
 
         Returns:
             (6, nq) J, rows (v [m/s], omega [rad/s]) per unit joint rate, or (..., 6, nq).
@@ -185,6 +207,9 @@ class Robot:
         Raises:
             InputError: Wrong shape, not finite, unknown frame or reference.
         """
+        if frame is None and reference == "world_aligned" and (not check or self._single(q)):
+            return pin.computeFrameJacobian(self.model, self.data, q, self.tool_frame_id,
+                                            self._world_aligned)
         rf = self._reference(reference)
         frame_id = self._frame_id(frame)
         qs = as_finite("q", q, (self.nq,))
@@ -254,7 +279,8 @@ class Robot:
     # [kg m^2] between two revolute joints, [kg m] between a revolute and a prismatic
     # one and [kg] between two prismatic ones.
 
-    def inverse_dynamics(self, q: object, dq: object, ddq: object) -> np.ndarray:
+    def inverse_dynamics(self, q: object, dq: object, ddq: object,
+                         check: bool = True) -> np.ndarray:
         """Joint torques that produce an acceleration, by Pinocchio's RNEA.
 
         tau = M(q) ddq + C(q, dq) dq + G(q), gravity from the parameter file.
@@ -263,6 +289,9 @@ class Robot:
             q: (..., nq) joint values [rad, m].
             dq: (..., nq) joint velocities [rad/s, m/s].
             ddq: (..., nq) joint accelerations [rad/s^2, m/s^2].
+            check: False skips every input check for speed in a hot loop: q, dq, ddq
+                must then be finite float64 (nq,) arrays (anything else is Pinocchio's
+                error or garbage). The check costs about as much as Pinocchio's call.
 
         Returns:
             (..., nq) tau [N m for revolute joints, N for prismatic ones].
@@ -270,16 +299,23 @@ class Robot:
         Raises:
             InputError: Wrong shape, batch shapes that differ, or not finite.
         """
+        if not check or (self._single(q) and self._single(dq) and self._single(ddq)):
+            return pin.rnea(self.model, self.data, q, dq, ddq)
         return self._each(lambda a, b, c: pin.rnea(self.model, self.data, a, b, c),
                           (self.nq,), ("q", q), ("dq", dq), ("ddq", ddq))
 
-    def mass_matrix(self, q: object) -> np.ndarray:
-        """Joint-space inertia matrix M(q), by Pinocchio's CRBA, symmetrised.
+    def mass_matrix(self, q: object, check: bool = True) -> np.ndarray:
+        """Joint-space inertia matrix M(q), by Pinocchio's CRBA.
 
-        CRBA fills only the upper triangle; the lower one is copied from it.
+        The C++ CRBA fills only the upper triangle of ``data.M``; Pinocchio's Python
+        ``crba`` copies it into the lower one and returns the full symmetric M (the
+        test suite checks that it is exactly symmetric, so a change would be caught).
 
         Args:
             q: (..., nq) joint values [rad, m].
+            check: False skips every input check for speed in a hot loop: q must
+                then be a finite float64 (nq,) array (anything else is Pinocchio's
+                error or garbage). The check costs about as much as Pinocchio's call.
 
         Returns:
             (..., nq, nq) M [kg m^2 revolute-revolute, kg m revolute-prismatic, kg
@@ -288,11 +324,10 @@ class Robot:
         Raises:
             InputError: Wrong shape or not finite.
         """
-        def crba(a: np.ndarray) -> np.ndarray:
-            upper = np.triu(pin.crba(self.model, self.data, a))
-            return upper + np.triu(upper, 1).T
-
-        return self._each(crba, (self.nq, self.nq), ("q", q))
+        if not check or self._single(q):
+            return pin.crba(self.model, self.data, q)
+        return self._each(lambda a: pin.crba(self.model, self.data, a), (self.nq, self.nq),
+                          ("q", q))
 
     def coriolis_matrix(self, q: object, dq: object) -> np.ndarray:
         """Coriolis and centrifugal matrix C(q, dq), by Pinocchio.

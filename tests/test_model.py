@@ -62,3 +62,43 @@ def test_frame_poses_names(robot):
     assert list(poses) == ["base_link", "link1", "link2", "link3", "link4", "tool0"]
     np.testing.assert_array_equal(poses["base_link"], np.eye(4))
     np.testing.assert_array_equal(poses["tool0"], robot.tool_pose([0.1, 0.2, 0.3, 0.2]))
+
+
+def test_unchecked_calls_equal_the_checked_ones(robot):
+    """check=False only skips the input checks: same numbers, same Pinocchio calls."""
+    rng = np.random.default_rng(71)
+    for _ in range(50):
+        q = np.append(rng.uniform(-3, 3, 3), rng.uniform(0.1, 0.3))
+        dq, ddq = rng.uniform(-2, 2, 4), rng.uniform(-5, 5, 4)
+        np.testing.assert_array_equal(robot.tool_pose(q, check=False), robot.tool_pose(q))
+        np.testing.assert_array_equal(robot.jacobian(q, check=False), robot.jacobian(q))
+        np.testing.assert_array_equal(robot.inverse_dynamics(q, dq, ddq, check=False),
+                                      robot.inverse_dynamics(q, dq, ddq))
+        np.testing.assert_array_equal(robot.mass_matrix(q, check=False), robot.mass_matrix(q))
+        # the fast path and the general (list, batch) path agree
+        np.testing.assert_array_equal(robot.tool_pose(list(q)), robot.tool_pose(q))
+        np.testing.assert_array_equal(robot.mass_matrix(q[None])[0], robot.mass_matrix(q))
+
+
+def test_pinocchio_crba_returns_the_full_symmetric_matrix(robot):
+    """Robot.mass_matrix relies on Pinocchio's Python crba copying the upper triangle
+    (the C++ CRBA fills) into the lower one: exactly symmetric, not just close."""
+    rng = np.random.default_rng(72)
+    for _ in range(200):
+        M = robot.mass_matrix(np.append(rng.uniform(-3, 3, 3), rng.uniform(0.1, 0.3)))
+        np.testing.assert_array_equal(M, M.T)
+        assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+@pytest.mark.parametrize("bad", [np.array([0.0, np.nan, 0.0, 0.2]),
+                                 np.array([0.0, 0.0, np.inf, 0.2]),
+                                 np.array([0, 0, 0, 1]),  # int dtype: the general path
+                                 np.zeros(5)])
+def test_the_fast_path_still_checks(robot, bad):
+    if np.issubdtype(bad.dtype, np.integer):
+        np.testing.assert_array_equal(robot.tool_pose(bad), robot.tool_pose(bad.astype(float)))
+        return
+    for call in (robot.tool_pose, robot.jacobian, robot.mass_matrix,
+                 lambda q: robot.inverse_dynamics(q, np.zeros(4), np.zeros(4))):
+        with pytest.raises(InputError):
+            call(bad)
