@@ -45,39 +45,62 @@ def fk(q: np.ndarray, c: np.ndarray, out: np.ndarray) -> None:  # pragma: no cov
 
 
 @njit(cache=True, nogil=True)
+def _wrap_near(angle: float) -> float:
+    """:func:`_wrap` for the angles IK makes, a few turns at most: no division.
+
+    Within 3 pi of zero one add or subtract of 2 pi lands in (-pi, pi] (rounded like
+    the reference's fmod to an ulp of 2 pi); anything farther takes :func:`_wrap`.
+    """
+    if -math.pi < angle <= math.pi:
+        return angle
+    if math.pi < angle <= 3.0 * math.pi:
+        wrapped = angle - _TWO_PI
+    elif -3.0 * math.pi < angle <= -math.pi:
+        wrapped = angle + _TWO_PI
+    else:
+        return _wrap(angle)
+    if wrapped <= -math.pi:
+        return math.pi
+    return min(wrapped, math.pi)
+
+
+@njit(cache=True, nogil=True)
 def ik(pose: np.ndarray, c: np.ndarray, lower: np.ndarray, upper: np.ndarray, q: np.ndarray,
        reachable: np.ndarray, singular: np.ndarray, within: np.ndarray
        ) -> None:  # pragma: no cover - compiled
     """Both branches of each row, as :func:`scara.kinematics.inverse_kinematics_batch`.
 
     c = (a1, a2, h, theta offsets 1-3, theta4, d4 offset, d4 lower, d4 upper, reach
-    tolerance, merge tolerance).
+    tolerance, merge tolerance). The branches share cos t2 = c2 and have sin t2 =
+    +-sqrt((1 - c2)(1 + c2)), so one acos and three atan2 do both branches.
     """
     a1, a2, h, o1, o2, o3, t4, d4off = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
     d4lo, d4hi, reach_tol, merge_tol = c[8], c[9], c[10], c[11]
     r_min, r_max = abs(a1 - a2), a1 + a2
-    offsets = (o1, o2, o3)
     for i in range(pose.shape[0]):
         x, y, z, yaw = pose[i, 0], pose[i, 1], pose[i, 2], pose[i, 3]
-        r = math.hypot(x, y)
+        r2 = x * x + y * y
+        r = math.sqrt(r2)
         d4 = h - z - d4off
         ok = r >= r_min - reach_tol and r <= r_max + reach_tol and d4 >= d4lo and d4 <= d4hi
-        c2 = min(1.0, max(-1.0, (r * r - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)))
+        c2 = min(1.0, max(-1.0, (r2 - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)))
         t2 = math.acos(c2)
         near_zero, near_pi = t2 < merge_tol, math.pi - t2 < merge_tol
         if near_zero:
-            t2 = 0.0
+            t2, c2 = 0.0, 1.0
         elif near_pi:
-            t2 = math.pi
+            t2, c2 = math.pi, -1.0
         edge = near_zero or near_pi
+        s2 = math.sqrt(max(0.0, (1.0 - c2) * (1.0 + c2)))  # 1 - c2 exact near c2 = 1
         phi = math.atan2(y, x)
         for k in range(2):
-            t2k = t2 if (edge or k == 0) else -t2
-            t1 = phi - math.atan2(a2 * math.sin(t2k), a1 + a2 * math.cos(t2k))
+            sign = 1.0 if (edge or k == 0) else -1.0
+            t2k = sign * t2
+            t1 = phi - math.atan2(a2 * sign * s2, a1 + a2 * c2)
             t3 = yaw + t4 - t1 - t2k
-            angles = (t1, t2k, t3)
             for j in range(3):
-                a = _wrap(angles[j] - offsets[j])
+                angle = (t1, t2k, t3)[j] - (o1, o2, o3)[j]
+                a = _wrap_near(angle)
                 if not (lower[j] <= a <= upper[j]):
                     if lower[j] <= a + _TWO_PI <= upper[j]:
                         a += _TWO_PI
@@ -105,9 +128,13 @@ def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, c: np.ndarr
     C11, C22, C33, m4, gx, gy, gz = c[11], c[12], c[13], c[14], c[15], c[16], c[17]
     for i in range(q.shape[0]):
         t1, t2, t3 = q[i, 0] + o1, q[i, 1] + o2, q[i, 2] + o3
+        ct1, st1 = math.cos(t1), math.sin(t1)
         c2, s2 = math.cos(t2), math.sin(t2)
         c3, s3 = math.cos(t3), math.sin(t3)
-        c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
+        # the sums of angles by angle addition: six calls instead of twelve
+        c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
+        ct12, st12 = ct1 * c2 - st1 * s2, st1 * c2 + ct1 * s2
+        ct123, st123 = ct12 * c3 - st12 * s3, st12 * c3 + ct12 * s3
         # f(t; F) = Fx cos t - Fy sin t and its derivative -Fx sin t - Fy cos t
         P, dP = a1 * (F2x * c2 - F2y * s2), a1 * (-F2x * s2 - F2y * c2)
         Q, dQ = a1 * (Wx * c23 - Wy * s23), a1 * (-Wx * s23 - Wy * c23)
@@ -126,10 +153,6 @@ def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, c: np.ndarr
         v2 = -pq * w1 * w1 + dS * (w3 * w3 + 2.0 * w1 * w3 + 2.0 * w2 * w3)
         v3 = -qs * w1 * w1 - dS * (w2 * w2 + 2.0 * w1 * w2)
         # G_j = g_x Phi_j,y - g_y Phi_j,x, Phi_j the first moment about joint j's axis
-        t12, t123 = t1 + t2, t1 + t2 + t3
-        ct1, st1 = math.cos(t1), math.sin(t1)
-        ct12, st12 = math.cos(t12), math.sin(t12)
-        ct123, st123 = math.cos(t123), math.sin(t123)
         p3x, p3y = Wx * ct123 - Wy * st123, Wx * st123 + Wy * ct123
         p2x, p2y = F2x * ct12 - F2y * st12 + p3x, F2x * st12 + F2y * ct12 + p3y
         p1x, p1y = F1x * ct1 - F1y * st1 + p2x, F1x * st1 + F1y * ct1 + p2y

@@ -51,8 +51,18 @@ def test_fk_fills_the_callers_out(backend, qs):
         batch.fk(qs, out=np.empty((len(qs), 4, 4), dtype=np.float32), backend=backend)
 
 
+#: Near the edge of the workspace theta2 = acos(c2) is ill-conditioned: a difference of
+#: one ulp in acos (numpy's SIMD arccos vs libm's, in the compiled kernel) moves theta2
+#: by ulp / |sin theta2|, and theta1, theta3 with it. So joint angles agree to
+#: AGREE_TOL + IK_EDGE_ULPS eps / |sin theta2|; the poses they give agree to AGREE_TOL.
+IK_EDGE_ULPS = 4
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_ik_matches_the_reference_and_round_trips(backend, qs):
+    qs = qs.copy()
+    qs[::97, 1] = np.random.default_rng(65).choice([1, -1], len(qs[::97])) * np.logspace(
+        -7, -2, len(qs[::97]))  # near the singular theta2 = 0
     poses = pose_from_matrix(forward_kinematics(qs))
     poses[::50, 0] += 1.0  # some unreachable rows
     got = batch.ik(poses, backend=backend, chunk=1000)
@@ -60,7 +70,14 @@ def test_ik_matches_the_reference_and_round_trips(backend, qs):
     np.testing.assert_array_equal(got.reachable, ref.reachable)
     np.testing.assert_array_equal(got.singular, ref.singular)
     np.testing.assert_array_equal(got.within_limits, ref.within_limits)
-    np.testing.assert_allclose(got.q, ref.q, rtol=0, atol=AGREE_TOL)  # NaN where unreachable
+    ok = ref.reachable
+    sin2 = np.abs(np.sin(ref.q[ok, 0, 1]))
+    tol = AGREE_TOL + IK_EDGE_ULPS * np.finfo(float).eps / np.maximum(sin2, 1e-300)
+    diff = np.abs(got.q[ok] - ref.q[ok]).max(axis=(1, 2))
+    assert np.all(diff <= tol), (diff / tol).max()
+    assert np.isnan(got.q[~ok]).all()
+    np.testing.assert_allclose(forward_kinematics(got.q[ok, 0]), forward_kinematics(ref.q[ok, 0]),
+                               rtol=0, atol=AGREE_TOL)
     ok = got.reachable
     for k in (0, 1):
         np.testing.assert_allclose(forward_kinematics(got.q[ok, k]), forward_kinematics(qs[ok]),
@@ -68,7 +85,9 @@ def test_ik_matches_the_reference_and_round_trips(backend, qs):
     for k in range(1, len(qs), 1999):
         if ok[k]:
             single = np.stack([s.q for s in inverse_kinematics(poses[k])])
-            np.testing.assert_allclose(got.q[k, : len(single)], single, rtol=0, atol=AGREE_TOL)
+            np.testing.assert_allclose(got.q[k, : len(single)], single, rtol=0,
+                                       atol=AGREE_TOL + IK_EDGE_ULPS * np.finfo(float).eps
+                                       / abs(np.sin(single[0, 1])))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
