@@ -39,7 +39,7 @@ import pinocchio as pin
 
 import scara
 from scara import batch, dynamics, numerical_ik
-from scara.kinematics import default_geometry, forward_kinematics, pose_from_matrix
+from scara.kinematics import forward_kinematics, pose_from_matrix
 from scara.model import Robot
 from scara.params import default_params
 
@@ -156,6 +156,20 @@ def pinocchio_loop(robot: Robot, kind: str, q: np.ndarray, dq: np.ndarray,
     return run
 
 
+def batch_kernels(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, poses: np.ndarray
+                  ) -> dict[str, Callable[[str], Callable[[], Any]]]:
+    """Kernel name -> (backend -> a call of it on these rows, into preallocated outputs)."""
+    n = len(q)
+    T, J, tau = np.empty((n, 4, 4)), np.empty((n, 6, 4)), np.empty((n, 4))
+    return {
+        "FK": lambda b: lambda: batch.fk(q, out=T, backend=b),
+        "IK (both branches)": lambda b: lambda: batch.ik(poses, backend=b),
+        "J_base": lambda b: lambda: batch.jacobian(q, "base", out=J, backend=b),
+        "inverse dynamics": lambda b: lambda: batch.inverse_dynamics(q, dq, ddq, out=tau,
+                                                                     backend=b),
+    }
+
+
 def batches(robot: Robot, sizes: list[int], loop_max: int, repeats: int,
             rng: np.random.Generator) -> list[dict[str, Any]]:
     backends = ["numba", "numpy"] if batch.numba_available() else ["numpy"]
@@ -163,16 +177,7 @@ def batches(robot: Robot, sizes: list[int], loop_max: int, repeats: int,
     for n in sizes:
         q, dq, ddq = random_states(rng, n)
         poses = pose_from_matrix(forward_kinematics(q))
-        T = np.empty((n, 4, 4))
-        J = np.empty((n, 6, 4))
-        tau = np.empty((n, 4))
-        kernels: dict[str, Callable[[str], Callable[[], Any]]] = {
-            "FK": lambda b: lambda: batch.fk(q, out=T, backend=b),
-            "IK (both branches)": lambda b: lambda: batch.ik(poses, backend=b),
-            "J_base": lambda b: lambda: batch.jacobian(q, "base", out=J, backend=b),
-            "inverse dynamics": lambda b: lambda: batch.inverse_dynamics(q, dq, ddq, out=tau,
-                                                                         backend=b),
-        }
+        kernels = batch_kernels(q, dq, ddq, poses)
         k_repeats = repeats if n <= 1_000_000 else max(1, repeats // 3)
         for name, make in kernels.items():
             row: dict[str, Any] = {"kernel": name, "n": n}
@@ -404,7 +409,7 @@ def report(results: dict[str, Any]) -> str:
                      ["batch inverse dynamics (rne), ns/row", fmt(rtb["rne"]["rtb_ns"]),
                       fmt(rtb["rne"]["scara_ns"]),
                       f"{rtb['rne']['rtb_ns'] / rtb['rne']['scara_ns']:.1f}"],
-                     [f"IK: ik_LM vs batch analytic (both branches), us/target",
+                     ["IK: ik_LM vs batch analytic (both branches), us/target",
                       fmt(ik["ik_LM_us"]), fmt(ik["analytic_batch_us"]),
                       f"{ik['ik_LM_us'] / ik['analytic_batch_us']:.0f}"],
                      *[[f"IK: ik_LM vs scara {m} (single, Pinocchio), us/solve",
@@ -444,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
         sizes, loop_max, repeats, number = [1_000, 10_000], 10_000, 2, 200
         n_rtb, n_ik = 2_000, 20
     else:
-        sizes = [10**k for k in range(3, int(round(math.log10(args.max_n))) + 1)]
+        sizes = [10**k for k in range(3, round(math.log10(args.max_n)) + 1)]
         loop_max, repeats, number = 1_000_000, args.repeats, 20_000
         n_rtb, n_ik = 100_000, 300
     robot = Robot()
