@@ -659,9 +659,10 @@ def _format_q(params: RobotParams, q: np.ndarray, angle_unit: str) -> str:
 
 
 def _format_pose(T: np.ndarray, angle_unit: str) -> str:
+    """Two short lines (a long one runs off the picture beside a target near its edge)."""
     x, y, z, yaw = pose_from_matrix(T)
     yaw_text = f"{math.degrees(yaw):.2f} deg" if angle_unit == "deg" else f"{yaw:.4f} rad"
-    return f"x = {x * 1e3:.1f}, y = {y * 1e3:.1f}, z = {z * 1e3:.1f} mm, yaw = {yaw_text}"
+    return f"x = {x * 1e3:.1f}, y = {y * 1e3:.1f} mm\nz = {z * 1e3:.1f} mm, yaw = {yaw_text}"
 
 
 def _floor_height(params: RobotParams) -> float:

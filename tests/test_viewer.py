@@ -83,7 +83,7 @@ def test_branch_scene_is_the_two_ik_solutions(params):
     # The report's Table 4, as printed (four decimals), in the labels.
     assert "q = (1.4193, 0.2916, 0.1978 rad, 419.54 mm)" in scene.arms[0].label
     assert "q = (1.7403, -0.2916, 0.4600 rad, 419.54 mm)" in scene.arms[1].label
-    assert "x = -4.4, y = 494.7, z = -361.5 mm, yaw = 1.9087 rad" in scene.title
+    assert "x = -4.4, y = 494.7 mm\nz = -361.5 mm, yaw = 1.9087 rad" in scene.title
 
 
 def test_branch_scene_on_the_edge_has_one_arm(params):
