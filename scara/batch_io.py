@@ -1,55 +1,91 @@
-"""Files of many rows for the batch command line: CSV with units in the header, or NPY.
+r"""Files of many rows for the batch commands, CSV or NPY, read and written in chunks.
 
-A CSV file names each column with its unit, ``theta1_rad,theta2_rad,theta3_rad,d4_mm``;
-angles may be given in ``_deg`` and lengths in ``_m`` instead, and the reader converts.
-An NPY file has no header: it holds a float array of shape (N, k) in the command
-line's units (mm, and rad or deg by ``--deg``).
+**CSV.** Comma-separated, one header line, then one row a line (``\n`` or ``\r\n``; a
+UTF-8 byte-order mark is skipped). The header names each column with its unit:
+``theta1_rad,theta2_rad,theta3_rad,d4_mm``; :data:`UNITS` lists what each kind of
+column accepts (angles ``_rad`` or ``_deg``, lengths ``_mm`` or ``_m``, ...), and the
+reader converts to SI. Columns are found by name, in any order; columns that the
+command does not use are ignored (so a file written by one command can be read by
+another). Numbers are read as ``numpy.loadtxt`` reads them: ``1e-3``, ``+5.``, ``-.5``
+are numbers, ``inf`` and ``nan`` are numbers that are not finite (the row is bad),
+``1_0``, ``0x10`` and empty fields are not numbers.
 
-Reading never stops at a bad row (unless ``strict``): a row that is not k finite numbers
-becomes a row of NaN and its reason is kept by row number, so that every input row has
-an output row and nothing is dropped silently. Rows are read in chunks through
-``numpy.loadtxt`` (fast, in C), falling back to a row-by-row parse only inside a chunk
-that has a bad row.
+**NPY.** One numeric (integer or float) array of shape (N, *row shape*) or (N, k) in the
+command line's units: mm, rad (deg with ``deg=True``), mm/s, ... No header: the
+column order is the documented one.
+
+**Bad rows** are never dropped: a row that is not k finite numbers becomes a row of
+NaN, and its reason is kept by row number (1-based data row: the CSV header is line 1,
+so row r is line r + 1; in an NPY file row r is index r - 1). Every input row has an
+output row.
+
+**Chunks.** :meth:`RowSource.chunks` yields a chunk of rows at a time (the CSV through
+``numpy.loadtxt``, in C, with a row-by-row parse only inside a chunk that has a bad
+row); :class:`RowSink` writes a chunk at a time into a temporary file beside the
+output, renamed onto the output only by :meth:`RowSink.commit`, so a run that stops
+(an error, ``--strict``, Ctrl-C) leaves no half-written file and an older output
+untouched. Memory holds a few chunks, never the file.
 """
 
 from __future__ import annotations
 
-import io
 import math
-import sys
+import os
+import re
+import secrets
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import islice
 from pathlib import Path
-from typing import Any, TextIO
+from typing import BinaryIO
 
 import numpy as np
 
 from scara.errors import ScaraError
 
-#: Rows per chunk while reading and writing: large enough for numpy, small enough to
-#: keep temporaries far below the data's size.
-CHUNK_ROWS = 65_536
+#: Rows per chunk: large enough that numpy's per-call costs vanish, small enough that a
+#: chunk of output text (~330 bytes a row for FK) stays a few MB.
+CHUNK_ROWS = 16_384
 
-_ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
-_LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
+_DEG = math.pi / 180.0
+
+#: Every kind of column: its accepted units and their factor to SI. The first unit is the
+#: command line's (mm, rad, ...); the second of an angular kind is the one of ``--deg``.
+UNITS: dict[str, dict[str, float]] = {
+    "angle": {"rad": 1.0, "deg": _DEG},
+    "length": {"mm": 1e-3, "m": 1.0},
+    "angular_rate": {"rad_per_s": 1.0, "deg_per_s": _DEG},
+    "linear_rate": {"mm_per_s": 1e-3, "m_per_s": 1.0},
+    "angular_acceleration": {"rad_per_s2": 1.0, "deg_per_s2": _DEG},
+    "linear_acceleration": {"mm_per_s2": 1e-3, "m_per_s2": 1.0},
+    "torque": {"Nm": 1.0},
+    "force": {"N": 1.0},
+    "none": {"": 1.0},
+}
+_ANGULAR = ("angle", "angular_rate", "angular_acceleration")
+
+#: A number as ``numpy.loadtxt`` reads one (the row-by-row parse must agree with it).
+_NUMBER = re.compile(r"\s*[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|inf(?:inity)?|nan)\s*",
+                     re.IGNORECASE | re.ASCII)
 
 
 class BatchFileError(ScaraError):
-    """A batch input or output file cannot be used.
+    """A batch input or output file cannot be used, or (``--strict``) one of its rows.
 
     Attributes:
         path: The file.
-        row: 1-based data row (the header is row 0), or None for the whole file.
         reason: What is wrong.
+        row: 1-based data row, or None for the whole file.
+        where: The row's place in the file, e.g. ``row 3 (line 4)``; None for the file.
     """
 
-    def __init__(self, path: str | Path, reason: str, row: int | None = None) -> None:
+    def __init__(self, path: str | Path, reason: str, row: int | None = None,
+                 where: str | None = None) -> None:
         self.path = str(path)
-        self.row = row
         self.reason = reason
-        where = f"{path}, row {row}" if row is not None else str(path)
-        super().__init__(f"{where}: {reason}")
+        self.row = row
+        self.where = where if where is not None or row is None else f"row {row}"
+        super().__init__(f"{path}, {self.where}: {reason}" if self.where else f"{path}: {reason}")
 
 
 @dataclass(frozen=True)
@@ -58,39 +94,65 @@ class Column:
 
     Attributes:
         name: Base name, e.g. ``theta1``.
-        kind: ``"angle"``, ``"length"`` or ``"none"`` (no unit).
+        kind: Its kind of quantity, a key of :data:`UNITS`.
     """
 
     name: str
     kind: str
 
-    def header(self, angle_unit: str) -> str:
-        """Column name with the output unit suffix, e.g. ``theta1_rad`` or ``d4_mm``."""
-        if self.kind == "angle":
-            return f"{self.name}_{angle_unit}"
-        if self.kind == "length":
-            return f"{self.name}_mm"
-        return self.name
+    def accepted(self) -> dict[str, float]:
+        """Header names this column may have in a CSV file -> factor to SI."""
+        return {self._named(unit): scale for unit, scale in UNITS[self.kind].items()}
+
+    def unit(self, deg: bool = False) -> str:
+        """The command line's unit of this column (``deg`` for the angles of --deg)."""
+        units = list(UNITS[self.kind])
+        return units[1] if deg and self.kind in _ANGULAR else units[0]
+
+    def header(self, deg: bool = False) -> str:
+        """The header name in the command line's units, e.g. ``theta1_rad``, ``d4_mm``."""
+        return self._named(self.unit(deg))
+
+    def scale(self, deg: bool = False) -> float:
+        """Factor from the command line's unit to SI (1e-3 for mm)."""
+        return UNITS[self.kind][self.unit(deg)]
+
+    def _named(self, unit: str) -> str:
+        return f"{self.name}_{unit}" if unit else self.name
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One way a command's input rows can be written.
+
+    Attributes:
+        name: What a row is, e.g. ``q`` or ``T_base_tool``.
+        columns: The columns, in NPY order.
+        row_shape: An NPY row's shape, e.g. (4,) or (4, 4); (k,) is accepted too.
+    """
+
+    name: str
+    columns: tuple[Column, ...]
+    row_shape: tuple[int, ...]
+
+    def headers(self, deg: bool = False) -> list[str]:
+        """The CSV header names in the command line's units."""
+        return [c.header(deg) for c in self.columns]
 
 
 @dataclass
-class Rows:
-    """Rows read from a batch file, in SI.
+class Chunk:
+    """Consecutive rows of an input file, in SI.
 
     Attributes:
-        values: (N, k) values in SI (rad, m); NaN in every column of a bad row.
-        bad: 1-based row number -> reason, for every bad row.
+        start: 0-based index of the first row.
+        values: (n, k) values in SI; NaN in every column of a bad row.
+        bad: 1-based row number -> reason, for the bad rows of this chunk.
     """
 
+    start: int
     values: np.ndarray
-    bad: dict[int, str] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> np.ndarray:
-        """(N,) True for the rows that were read."""
-        mask = np.ones(len(self.values), dtype=bool)
-        mask[[r - 1 for r in self.bad]] = False
-        return mask
+    bad: dict[int, str]
 
 
 def file_format(path: str | Path) -> str:
@@ -102,227 +164,393 @@ def file_format(path: str | Path) -> str:
     suffix = Path(path).suffix.lower()
     if suffix in (".csv", ".npy"):
         return suffix[1:]
-    raise BatchFileError(path, f"unknown file type {suffix or '(none)'!r}: use .csv or .npy")
+    raise BatchFileError(path, f"unknown file type {suffix or '(no extension)'!r}: "
+                         "use .csv or .npy")
 
 
-def read_rows(path: str | Path, columns: Sequence[Column], *, angle_unit: str = "rad",
-              strict: bool = False, progress: bool | None = None) -> Rows:
-    """Read a batch input file into SI values.
+# ------------------------------------------------------------------------- reading
 
-    Args:
-        path: A ``.csv`` file (header names the columns and their units) or ``.npy``
-            file ((N, k) floats in mm and ``angle_unit``).
-        columns: The expected columns, in order.
-        angle_unit: Unit of angles in an NPY file (``"rad"`` or ``"deg"``).
-        strict: Raise at the first bad row instead of recording it.
-        progress: Show a progress bar on stderr; None shows one when stderr is a terminal.
 
-    Returns:
-        The values in SI and the bad rows.
+class RowSource:
+    """An open input file: its layout, its row count, and its rows chunk by chunk.
 
-    Raises:
-        BatchFileError: The file cannot be read, its header is wrong, or (``strict``) a
-            row is bad.
+    Use :func:`open_rows`; close it (or use it as a context manager) when done.
+
+    Attributes:
+        path: The file.
+        layout: Which of the command's layouts the file has.
+        n_rows: Number of data rows (bad ones included).
+        fields: The names of the used columns as the file gives them (CSV header
+            names; for NPY the command line's names).
     """
-    kind = file_format(path)
-    try:
-        if kind == "npy":
-            return _read_npy(path, columns, angle_unit, strict)
-        with open(path, encoding="utf-8-sig", newline="") as f:  # -sig: a BOM is skipped
-            return _read_csv(f, path, columns, strict, progress)
-    except OSError as e:
-        raise BatchFileError(path, f"cannot read ({e.strerror or e})") from e
 
+    path: str
+    layout: Layout
+    n_rows: int
+    fields: list[str]
 
-def _read_npy(path: str | Path, columns: Sequence[Column], angle_unit: str, strict: bool
-              ) -> Rows:
-    try:
-        array = np.load(path, allow_pickle=False)
-    except ValueError as e:
-        raise BatchFileError(path, f"not a numeric .npy file ({e})") from e
-    k = len(columns)
-    if array.ndim != 2 or array.shape[1] != k or not np.issubdtype(array.dtype, np.number):
-        raise BatchFileError(path, f"must hold a numeric (N, {k}) array, got {array.dtype} "
-                             f"{array.shape}")
-    values = array.astype(float) * _scales(columns, [angle_unit] * k)
-    return _mark_nonfinite(Rows(values), path, columns, strict)
+    def __init__(self, path: str | Path, f: BinaryIO) -> None:
+        self.path = str(path)
+        self._f = f
 
+    def chunks(self, rows: int = CHUNK_ROWS) -> Iterator[Chunk]:
+        """The rows, ``rows`` at a time, in SI, bad rows NaN and named."""
+        raise NotImplementedError
 
-def _read_csv(f: TextIO, path: str | Path, columns: Sequence[Column], strict: bool,
-              progress: bool | None) -> Rows:
-    header = f.readline()
-    if not header.strip():
-        raise BatchFileError(path, "empty file: expected a header line "
-                             f"({','.join(c.header('rad') for c in columns)})")
-    scales = _parse_header(path, header, columns)
-    chunks: list[np.ndarray] = []
-    bad: dict[int, str] = {}
-    first_row = 1
-    bar = _progress(path, progress)
-    for lines in _chunks(f):
-        values = _parse_chunk(lines, len(columns), first_row, bad)
-        if strict and bad:
-            row = min(bad)
-            raise BatchFileError(path, bad[row], row)
-        chunks.append(values)
-        first_row += len(lines)
-        bar.update(len(lines))
-    bar.close()
-    values = np.concatenate(chunks) if chunks else np.empty((0, len(columns)))
-    values *= scales
-    return _mark_nonfinite(Rows(values, bad), path, columns, strict)
-
-
-def _parse_header(path: str | Path, header: str, columns: Sequence[Column]) -> np.ndarray:
-    names = [h.strip() for h in header.strip().split(",")]
-    expected = ",".join(c.header("rad") for c in columns)
-    if len(names) != len(columns):
-        raise BatchFileError(path, f"header has {len(names)} columns, expected {len(columns)}: "
-                             f"{expected}", 0)
-    units = []
-    for name, column in zip(names, columns, strict=True):
-        base, _, unit = name.rpartition("_")
-        table = {"angle": _ANGLE_UNITS, "length": _LENGTH_UNITS}.get(column.kind)
-        if table is None:
-            if name != column.name:
-                raise BatchFileError(path, f"column {name!r} should be {column.name!r}", 0)
-            units.append("")
-            continue
-        if base != column.name or unit not in table:
-            raise BatchFileError(path, f"column {name!r} should be {column.name}_<unit> with "
-                                 f"unit {' or '.join(table)} (expected header: {expected})", 0)
-        units.append(unit)
-    return _scales(columns, units)
-
-
-def _scales(columns: Sequence[Column], units: Sequence[str]) -> np.ndarray:
-    scales = []
-    for column, unit in zip(columns, units, strict=True):
-        if column.kind == "angle":
-            scales.append(_ANGLE_UNITS[unit])
-        elif column.kind == "length":
-            scales.append(_LENGTH_UNITS[unit or "mm"])
-        else:
-            scales.append(1.0)
-    return np.array(scales)
-
-
-def _chunks(f: TextIO) -> Iterator[list[str]]:
-    while True:
-        lines = list(islice(f, CHUNK_ROWS))
-        if not lines:
-            return
-        yield lines
-
-
-def _parse_chunk(lines: list[str], k: int, first_row: int, bad: dict[int, str]) -> np.ndarray:
-    try:
-        values = np.loadtxt(io.StringIO("".join(lines)), delimiter=",", ndmin=2,
-                            dtype=float, comments=None)
-        if values.shape == (len(lines), k):
-            return values
-    except ValueError:
-        pass
-    values = np.full((len(lines), k), np.nan)
-    for i, line in enumerate(lines):
-        fields = line.strip().split(",")
-        row = first_row + i
-        if fields == [""]:
-            bad[row] = "empty row"
-            continue
-        if len(fields) != k:
-            bad[row] = f"expected {k} numbers, got {len(fields)}"
-            continue
-        try:
-            values[i] = [float(v) for v in fields]
-        except ValueError:
-            word = next(v for v in fields if not _is_float(v))
-            bad[row] = f"{word.strip()!r} is not a number"
-    return values
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _mark_nonfinite(rows: Rows, path: str | Path, columns: Sequence[Column], strict: bool
-                    ) -> Rows:
-    finite = np.isfinite(rows.values)
-    for i in np.flatnonzero(~finite.all(axis=1)):
-        row = int(i) + 1
-        if row in rows.bad:
-            continue
-        j = int(np.flatnonzero(~finite[i])[0])
-        reason = f"{columns[j].name} is not a finite number ({rows.values[i, j]})"
-        if strict:
-            raise BatchFileError(path, reason, row)
-        rows.bad[row] = reason
-    rows.values[[r - 1 for r in rows.bad]] = np.nan
-    return rows
-
-
-def write_rows(path: str | Path, headers: Sequence[str], values: np.ndarray,
-               status: Sequence[str] | None = None, progress: bool | None = None) -> None:
-    """Write a batch output file.
-
-    Args:
-        path: ``.csv`` (header line, shortest round-trip floats, an optional ``status``
-            column) or ``.npy`` (the (N, k) array; bad rows are NaN).
-        headers: Column names with units, e.g. ``T03_mm``.
-        values: (N, k) values in the output units.
-        status: Per-row text for the CSV ``status`` column (``ok`` or the reason).
-        progress: Show a progress bar on stderr; None shows one when stderr is a terminal.
-
-    Raises:
-        BatchFileError: The file cannot be written.
-    """
-    kind = file_format(path)
-    try:
-        if kind == "npy":
-            np.save(path, values, allow_pickle=False)
-            return
-        with open(path, "w", encoding="utf-8", newline="") as f:
-            f.write(",".join([*headers, "status"] if status is not None else headers) + "\n")
-            bar = _progress(path, progress, total=len(values))
-            for start in range(0, len(values), CHUNK_ROWS):
-                block = values[start:start + CHUNK_ROWS].tolist()
-                tail = status[start:start + CHUNK_ROWS] if status is not None else None
-                f.write(_format_block(block, tail))
-                bar.update(len(block))
-            bar.close()
-    except OSError as e:
-        raise BatchFileError(path, f"cannot write ({e.strerror or e})") from e
-
-
-def _format_block(block: list[list[float]], status: Sequence[str] | None) -> str:
-    out = []
-    for i, row in enumerate(block):
-        cells = ["" if v != v else repr(v) for v in row]  # v != v: NaN, written empty
-        if status is not None:
-            text = status[i].replace('"', "'")
-            cells.append(f'"{text}"' if "," in text else text)
-        out.append(",".join(cells))
-    return "\n".join(out) + "\n" if out else ""
-
-
-class _NoBar:
-    def update(self, n: int) -> None:
-        pass
+    def where(self, row: int) -> str:
+        """The place of a 1-based data row in the file, e.g. ``row 3 (line 4)``."""
+        raise NotImplementedError
 
     def close(self) -> None:
-        pass
+        """Close the file."""
+        self._f.close()
+
+    def __enter__(self) -> RowSource:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _finish(self, chunk: Chunk) -> Chunk:
+        """Name the rows that hold NaN or inf, and blank every bad row."""
+        values = chunk.values
+        finite = np.isfinite(values)
+        for i in np.flatnonzero(~finite.all(axis=1)):
+            row = chunk.start + int(i) + 1
+            if row not in chunk.bad:
+                j = int(np.flatnonzero(~finite[i])[0])
+                chunk.bad[row] = f"{self.fields[j]}: {values[i, j]} is not finite"
+        if chunk.bad:
+            values[[r - 1 - chunk.start for r in chunk.bad]] = np.nan
+        return chunk
 
 
-def _progress(path: str | Path, enabled: bool | None, total: int | None = None) -> Any:
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return _NoBar()
-    from tqdm import tqdm
+def open_rows(path: str | Path, layouts: Sequence[Layout], deg: bool = False) -> RowSource:
+    """Open a batch input file and find which layout it has.
 
-    return tqdm(total=total, unit=" rows", desc=Path(path).name, file=sys.stderr,
-                unit_scale=True, leave=False)
+    Args:
+        path: A ``.csv`` or ``.npy`` file.
+        layouts: The layouts the command accepts, the preferred one first.
+        deg: Angles of an NPY file are in degrees (CSV headers name their own units).
+
+    Returns:
+        The open file (close it, or use ``with``).
+
+    Raises:
+        BatchFileError: Unknown extension, unreadable file, a CSV header that names no
+            layout's columns, an NPY file that holds no numeric array of a layout's
+            shape, or a truncated NPY file.
+    """
+    kind = file_format(path)
+    try:
+        f = open(path, "rb")  # the source owns the file and closes it
+    except OSError as e:
+        raise BatchFileError(path, f"cannot read ({e.strerror or e})") from e
+    try:
+        return (_CsvSource if kind == "csv" else _NpySource)(path, f, layouts, deg)
+    except BaseException:
+        f.close()
+        raise
+
+
+class _CsvSource(RowSource):
+    def __init__(self, path: str | Path, f: BinaryIO, layouts: Sequence[Layout],
+                 deg: bool) -> None:
+        super().__init__(path, f)
+        header = f.readline()
+        if not header.strip():
+            raise BatchFileError(path, "empty file: the first line must be the header ("
+                                 f"{','.join(layouts[0].headers())})")
+        try:
+            text = header.decode("utf-8-sig")  # -sig: skips a byte-order mark
+        except UnicodeDecodeError as e:
+            raise BatchFileError(path, f"the header line is not UTF-8 text ({e.reason})") from e
+        names = [n.strip() for n in text.rstrip("\r\n").split(",")]
+        self._n_fields = len(names)
+        self.layout, self._indices, scales = _match_header(path, names, layouts)
+        self._scales = np.array(scales)
+        self.fields = [names[i] for i in self._indices]
+        start = f.tell()
+        self.n_rows = _count_lines(f)
+        f.seek(start)
+
+    def where(self, row: int) -> str:
+        return f"row {row} (line {row + 1})"
+
+    def chunks(self, rows: int = CHUNK_ROWS) -> Iterator[Chunk]:
+        start = 0
+        while lines := list(islice(self._f, rows)):
+            values, bad = self._parse(lines, start)
+            values *= self._scales
+            yield self._finish(Chunk(start, values, bad))
+            start += len(lines)
+
+    def _parse(self, lines: list[bytes], start: int) -> tuple[np.ndarray, dict[int, str]]:
+        commas = self._n_fields - 1
+        if all(line.count(b",") == commas for line in lines):
+            try:
+                values = np.loadtxt(lines, delimiter=",", usecols=self._indices, ndmin=2,
+                                    dtype=float, comments=None)
+            except ValueError:
+                pass  # a field that is not a number: find it row by row
+            else:
+                if values.shape == (len(lines), len(self._indices)):  # no blank line skipped
+                    return values, {}
+        return self._parse_rows(lines, start)
+
+    def _parse_rows(self, lines: list[bytes], start: int) -> tuple[np.ndarray, dict[int, str]]:
+        values = np.full((len(lines), len(self._indices)), np.nan)
+        bad: dict[int, str] = {}
+        for i, raw in enumerate(lines):
+            row = start + i + 1
+            try:
+                line = raw.rstrip(b"\r\n").decode("utf-8")
+            except UnicodeDecodeError:
+                bad[row] = "not UTF-8 text"
+                continue
+            if not line.strip():
+                bad[row] = "empty row"
+                continue
+            fields = line.split(",")
+            if len(fields) != self._n_fields:
+                bad[row] = f"{len(fields)} fields where the header has {self._n_fields}"
+                continue
+            cells = [fields[j] for j in self._indices]
+            wrong = next((k for k, c in enumerate(cells) if not _NUMBER.fullmatch(c)), None)
+            if wrong is not None:
+                bad[row] = f"{self.fields[wrong]}: {cells[wrong].strip()!r} is not a number"
+                continue
+            values[i] = [float(c) for c in cells]
+        return values, bad
+
+
+def _match_header(path: str | Path, names: list[str], layouts: Sequence[Layout]
+                  ) -> tuple[Layout, list[int], list[float]]:
+    """The first layout whose every column the header names once: (layout, indices, scales)."""
+    for name in names:
+        if name and names.count(name) > 1:
+            raise BatchFileError(path, f"header: column {name!r} appears twice", 0, "line 1")
+    problems = []
+    for layout in layouts:
+        indices, scales, missing, notes = [], [], [], []
+        for column in layout.columns:
+            accepted = column.accepted()
+            hits = [i for i, n in enumerate(names) if n in accepted]
+            if len(hits) == 1:
+                indices.append(hits[0])
+                scales.append(accepted[names[hits[0]]])
+                continue
+            if hits:
+                notes.append(f"{column.name} is given twice "
+                             f"({', '.join(names[i] for i in hits)})")
+                continue
+            missing.append(column.name)
+            notes += [f"{n!r} has a unit not accepted for {column.name} "
+                      f"({' or '.join(accepted)})" for n in names
+                      if n.startswith(column.name + "_") and n not in _other_names(layout)]
+        if not missing and not notes:
+            return layout, indices, scales
+        problems.append((len(missing) + len(notes), layout, missing, notes))
+    _, layout, missing, notes = min(problems, key=lambda p: p[0])  # the nearest layout
+    others = [ly for ly in layouts if ly is not layout]
+    expected = " or ".join(",".join(ly.headers()) for ly in [layout, *others])
+    found = ([f"no column for {', '.join(missing)}"] if missing else []) + notes
+    raise BatchFileError(path, f"header: {'; '.join(found)} (expected {expected}, in any "
+                         "order; _deg for _rad and _m for _mm are accepted too)", 0, "line 1")
+
+
+def _other_names(layout: Layout) -> set[str]:
+    """Every header name some column of the layout accepts."""
+    return {name for c in layout.columns for name in c.accepted()}
+
+
+def _count_lines(f: BinaryIO) -> int:
+    """Lines from the current position to the end, as iterating the file splits them."""
+    count, last = 0, b"\n"
+    while block := f.read(1 << 20):
+        count += block.count(b"\n")
+        last = block[-1:]
+    return count + (last != b"\n")
+
+
+class _NpySource(RowSource):
+    def __init__(self, path: str | Path, f: BinaryIO, layouts: Sequence[Layout],
+                 deg: bool) -> None:
+        super().__init__(path, f)
+        fmt = np.lib.format
+        try:
+            version = fmt.read_magic(f)
+            if version == (1, 0):
+                shape, fortran, dtype = fmt.read_array_header_1_0(f)
+            elif version == (2, 0):
+                shape, fortran, dtype = fmt.read_array_header_2_0(f)
+            else:
+                raise ValueError(f"unsupported .npy format version {version}")
+        except ValueError as e:
+            raise BatchFileError(path, f"not a readable .npy file ({e})") from e
+        if dtype.hasobject or dtype.fields is not None or dtype.kind not in "iuf":
+            raise BatchFileError(path, f"holds {dtype} values: an integer or float array is "
+                                 "needed")
+        row_shape = tuple(shape[1:])
+        match = [ly for ly in layouts if row_shape in (ly.row_shape, (len(ly.columns),))]
+        if len(shape) < 2 or not match:
+            accepted = " or ".join(f"(N, {', '.join(map(str, s))})" for ly in layouts
+                                   for s in dict.fromkeys([ly.row_shape, (len(ly.columns),)]))
+            raise BatchFileError(path, f"holds an array of shape {shape}; expected {accepted}")
+        self.layout = match[0]
+        self.n_rows = int(shape[0])
+        self.fields = self.layout.headers(deg)
+        self._k = len(self.layout.columns)
+        self._dtype = dtype
+        self._scales = np.array([c.scale(deg) for c in self.layout.columns])
+        offset = f.tell()
+        need = self.n_rows * self._k * dtype.itemsize
+        have = os.fstat(f.fileno()).st_size - offset
+        if have < need:
+            raise BatchFileError(path, f"truncated: its header promises {self.n_rows} rows "
+                                 f"({need} bytes), the file holds {have} bytes of data")
+        # A Fortran-ordered array's rows are not contiguous: read it through a memory map.
+        self._fortran = np.load(path, mmap_mode="r", allow_pickle=False) if fortran else None
+
+    def where(self, row: int) -> str:
+        return f"row {row} (index {row - 1})"
+
+    def chunks(self, rows: int = CHUNK_ROWS) -> Iterator[Chunk]:
+        for start in range(0, self.n_rows, rows):
+            n = min(rows, self.n_rows - start)
+            if self._fortran is not None:
+                raw = np.array(self._fortran[start:start + n], dtype=float).reshape(n, self._k)
+            else:
+                raw = np.fromfile(self._f, dtype=self._dtype, count=n * self._k)
+                raw = raw.reshape(n, self._k).astype(float)
+            yield self._finish(Chunk(start, raw * self._scales, {}))
+
+
+# ------------------------------------------------------------------------- writing
+
+
+class RowSink:
+    """An output file being written a chunk at a time, into a temporary file.
+
+    Use :func:`open_output`. :meth:`commit` renames the temporary file onto the output;
+    :meth:`abort` (or leaving a ``with`` block by an exception) deletes it, leaving any
+    older output as it was.
+
+    Attributes:
+        path: The output file.
+        format: ``"csv"`` or ``"npy"``.
+        rows: Rows written so far.
+    """
+
+    def __init__(self, path: str | Path, numeric: Sequence[str], text: Sequence[str],
+                 row_shape: tuple[int, ...], n_rows: int) -> None:
+        self.path = str(path)
+        self.format = file_format(path)
+        self.rows = 0
+        self._n_rows = n_rows
+        self._k = len(numeric)
+        target = Path(path)
+        if target.is_dir():
+            raise BatchFileError(path, "cannot write: it is a directory")
+        self._tmp = target.with_name(f".{target.name}.{secrets.token_hex(4)}.part")
+        try:
+            fd = os.open(self._tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except OSError as e:
+            raise BatchFileError(path, f"cannot write ({e.strerror or e})") from e
+        self._f = os.fdopen(fd, "wb")
+        try:
+            if self.format == "csv":
+                self._f.write((",".join([*numeric, *text]) + "\n").encode())
+                self._row = ",".join(["%r"] * self._k)  # repr: the shortest exact decimal
+                self._text = bool(text)
+            else:
+                if math.prod(row_shape) != self._k:
+                    raise ValueError(f"row shape {row_shape} does not hold {self._k} values")
+                np.lib.format.write_array_header_1_0(self._f, {
+                    "descr": "<f8", "fortran_order": False, "shape": (n_rows, *row_shape)})
+        except BaseException:
+            self.abort()
+            raise
+
+    def write(self, values: np.ndarray, text: Sequence[str] | None = None) -> None:
+        """Append rows.
+
+        Args:
+            values: (n, k) numbers in the output's units (NaN written ``nan``).
+            text: (n,) the rest of each CSV line (its flag and status columns, already
+                joined by commas, no comma inside a field); unused for NPY.
+
+        Raises:
+            BatchFileError: The file cannot be written (disk full, ...).
+        """
+        values = np.ascontiguousarray(values, dtype="<f8")
+        if values.ndim != 2 or values.shape[1] != self._k:
+            raise ValueError(f"values must be (n, {self._k}), got {values.shape}")
+        try:
+            if self.format == "npy":
+                self._f.write(values.data)
+            elif len(values):
+                row = self._row
+                if self._text:
+                    if text is None or len(text) != len(values):
+                        raise ValueError("a CSV with text columns needs one text per row")
+                    lines = [f"{row % tuple(v)},{t}" for v, t in zip(values.tolist(), text,
+                                                                   strict=True)]
+                else:
+                    lines = [row % tuple(v) for v in values.tolist()]
+                self._f.write(("\n".join(lines) + "\n").encode())
+        except OSError as e:
+            raise BatchFileError(self.path, f"cannot write ({e.strerror or e})") from e
+        self.rows += len(values)
+
+    def commit(self) -> None:
+        """Close the file and move it onto the output path.
+
+        Raises:
+            BatchFileError: It cannot be written or renamed.
+        """
+        if self.rows != self._n_rows:
+            self.abort()
+            raise RuntimeError(f"{self.path}: {self.rows} rows written, {self._n_rows} announced")
+        try:
+            self._f.close()
+            os.replace(self._tmp, self.path)
+        except OSError as e:
+            self.abort()
+            raise BatchFileError(self.path, f"cannot write ({e.strerror or e})") from e
+
+    def abort(self) -> None:
+        """Close and delete the temporary file (the output is left as it was)."""
+        self._f.close()
+        self._tmp.unlink(missing_ok=True)
+
+    def __enter__(self) -> RowSink:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        if kind is None:
+            self.commit()
+        else:
+            self.abort()
+
+
+def open_output(path: str | Path, numeric: Sequence[str], text: Sequence[str] = (),
+                row_shape: tuple[int, ...] | None = None, n_rows: int = 0) -> RowSink:
+    """Start writing a batch output file.
+
+    Args:
+        path: ``.csv`` (a header line, then numbers as the shortest decimal that reads
+            back exactly, then the text columns) or ``.npy`` (a float64 array of shape
+            (n_rows, *row_shape) in the output's units; text columns are CSV only).
+        numeric: Header names of the numeric columns, with units (``T03_mm``).
+        text: Header names of the text columns after them (``status``).
+        row_shape: Shape of one NPY row; default (k,).
+        n_rows: Rows that will be written (an NPY header states them).
+
+    Returns:
+        The sink: write chunks, then commit (``with`` commits unless an exception leaves).
+
+    Raises:
+        BatchFileError: Unknown extension, a directory, or the folder is not writable.
+    """
+    return RowSink(path, numeric, text, row_shape or (len(numeric),), n_rows)

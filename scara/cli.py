@@ -228,11 +228,18 @@ def _add_fk(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
                        "(translation in mm), like the report's Table 3.")
     p.add_argument("q", nargs="*", metavar="Q",
                    help="THETA1 THETA2 THETA3 (rad, or deg with --deg) D4 (mm)")
+    _add_file_options(p, "q: theta1_rad,theta2_rad,theta3_rad,d4_mm (NPY (N, 4))",
+                      "T_base_tool row by row, T00..T33 with T03_mm,T13_mm,T23_mm, then "
+                      "within_limits,status (NPY (N, 4, 4))")
     p.set_defaults(func=_run_fk)
 
 
 def _run_fk(args: argparse.Namespace) -> int:
     params = load(args)
+    if _batch_mode(args, Q=bool(args.q)):
+        from scara.batch_jobs import fk_job
+
+        return _run_batch(args, fk_job(params, args.backend, args.deg))
     names = [j.name for j in params.moving_joints]
     q = q_in(args, params, parse_numbers(names, args.q))
     from scara.model import Robot
@@ -286,6 +293,12 @@ def _add_ik(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
     p.add_argument("target", nargs="*", metavar="X", help="X Y Z (mm) YAW (rad or deg)")
     p.add_argument("--matrix", nargs=16, metavar="T", help="T_base_tool, 16 numbers row by row")
     _add_ik_numerical_options(p)  # issue 3: --method newton|pinv|dls, --q0, ...
+    _add_file_options(p, "x_mm,y_mm,z_mm,yaw_rad (NPY (N, 4)), or T00..T33 as scara fk "
+                      "writes them (NPY (N, 4, 4))",
+                      "both branches, sol1_theta1_rad..sol1_d4_mm (theta2 >= 0), "
+                      "sol2_theta1_rad..sol2_d4_mm (theta2 < 0), then reachable,singular,"
+                      "sol1_within_limits,sol2_within_limits,status (NPY (N, 2, 4)); "
+                      "--strict also enforces the joint-4 range")
     p.set_defaults(func=_run_ik)
 
 
@@ -299,6 +312,13 @@ def _run_ik(args: argparse.Namespace) -> int:
     )
     from scara.model import Robot
 
+    if _batch_mode(args, X=bool(args.target), **{"--matrix": args.matrix is not None,
+                                                 "--q0": args.q0 is not None,
+                                                 f"--method {args.method}":
+                                                 args.method != "analytic"}):
+        from scara.batch_jobs import ik_job
+
+        return _run_batch(args, ik_job(params, args.backend, args.deg, strict=args.strict))
     geometry = scara_geometry(params)
     if args.matrix is not None:
         if args.target:
@@ -815,6 +835,9 @@ def _add_dyn(sub: Any, parents: dict[str, argparse.ArgumentParser]) -> None:
                    default="closed-form",
                    help="Pinocchio's RNEA/CRBA, the hand-derived closed form (default), or "
                    "the own Newton-Euler recursion")
+    _add_file_options(p, "q as for scara fk, theta1_dot_rad_per_s..d4_dot_mm_per_s, "
+                      "theta1_ddot_rad_per_s2..d4_ddot_mm_per_s2 (NPY (N, 12))",
+                      "tau1_Nm,tau2_Nm,tau3_Nm,tau4_N,within_limits,status (NPY (N, 4))")
     p.set_defaults(func=_run_dyn)
 
 
@@ -823,6 +846,11 @@ def _run_dyn(args: argparse.Namespace) -> int:
     from scara.model import Robot
 
     params = load(args)
+    if _batch_mode(args, Q=bool(args.q), **{"--dq": args.dq is not None,
+                                           "--ddq": args.ddq is not None}):
+        from scara.batch_jobs import dyn_job
+
+        return _run_batch(args, dyn_job(params, args.method, args.deg))
     names = [j.name for j in params.moving_joints]
     q = q_in(args, params, parse_numbers(names, args.q))
     zero = ["0"] * params.nq
@@ -926,6 +954,96 @@ def _run_verify(args: argparse.Namespace) -> int:
         return 1
     print(f"\nall {len(rows)} checks passed ({args.samples:,} samples, seed {args.seed})")
     return 0
+
+
+# ------------------------------------------------------------------ batch files (issue 6)
+
+
+def _add_file_options(p: argparse.ArgumentParser, columns_in: str, columns_out: str) -> None:
+    from scara.batch_jobs import BAD_ROWS_SHOWN
+
+    group = p.add_argument_group(
+        "batch files",
+        "--input FILE --output FILE computes every row of FILE (.csv whose header names "
+        "each column with its unit, _deg and _m accepted too; or .npy in mm and rad, deg "
+        "with --deg) and writes every row, bad ones as nan rows with the reason in the CSV "
+        f"status column; the first {BAD_ROWS_SHOWN} bad rows are named on stderr. Exit "
+        "status 0 when every row was computed, 1 when some rows were bad input, 2 for an "
+        "unusable file (or --strict and a bad row: nothing is written). A progress bar "
+        "shows on stderr when it is a terminal.")
+    group.add_argument("--input", type=Path, metavar="FILE", help=f"rows in: {columns_in}")
+    group.add_argument("--output", type=Path, metavar="FILE", help=f"rows out: {columns_out}")
+
+
+def _batch_mode(args: argparse.Namespace, **given: bool) -> bool:
+    """True for a batch run (--input and --output), after refusing what does not fit it.
+
+    Args:
+        args: The parsed command line.
+        given: Name -> whether that one-row argument was given.
+
+    Raises:
+        UsageError: Only one of --input and --output, or a one-row argument beside them.
+    """
+    if args.input is None and args.output is None:
+        return False
+    if args.input is None or args.output is None:
+        raise UsageError("--input FILE and --output FILE go together")
+    extra = [name for name, present in given.items() if present]
+    if extra:
+        raise UsageError(f"give either {' '.join(extra)} or --input FILE, not both")
+    return True
+
+
+#: What each count of a batch run means, for its warning on stderr.
+_BATCH_WARNINGS = {
+    "fk": {"outside_limits": "rows are outside the joint limits (within_limits = 0)"},
+    "dyn": {"outside_limits": "rows are outside the joint limits (within_limits = 0; the "
+            "dynamics ignore the limits)"},
+    "ik": {"unreachable": "targets are unreachable (reachable = 0, nan solutions)",
+           "outside_limits": "targets have a solution outside the joint limits "
+           "(sol1_within_limits or sol2_within_limits = 0)"},
+}
+
+
+def _run_batch(args: argparse.Namespace, job: Any) -> int:
+    """Run a batch job from --input to --output and report it; 1 when rows were bad."""
+    from scara.batch_jobs import run
+
+    s = run(job, args.input, args.output, strict=args.strict)
+    for _, where, reason in s.shown:
+        sys.stderr.write(f"scara {s.command}: {s.input}, {where}: {reason}\n")
+    csv = Path(s.output).suffix.lower() == ".csv"
+    if s.bad:
+        named = "" if s.bad == len(s.shown) else f" (the first {len(s.shown)} named above)"
+        why = "; the status column says why" if csv else ""
+        sys.stderr.write(f"scara {s.command}: {s.bad:,} of {s.rows:,} rows are bad input"
+                         f"{named}: written as nan rows{why}\n")
+    for key, text in _BATCH_WARNINGS[s.command].items():
+        if s.counts.get(key):
+            warn(args, f"{s.counts[key]:,} of {s.rows:,} {text}")
+    if args.json:
+        emit_json({
+            "command": s.command, "method": s.method, "input": s.input, "output": s.output,
+            "input_layout": s.layout, "columns": s.columns,
+            "units": "in the column names (_mm, _rad, _deg, _Nm, _N, _per_s, _per_s2); "
+                     "flags 1, 0 or nan",
+            "strict": args.strict, "rows": s.rows, "computed": s.computed, "bad_input": s.bad,
+            "bad_rows_shown": [{"row": r, "where": w, "reason": why} for r, w, why in s.shown],
+            "counts": s.counts,
+            "check": None if s.check is None else {"position_error_mm": s.check[0],
+                                                   "rotation_error": s.check[1]},
+        })
+        return 1 if s.bad else 0
+    labels = {"outside_limits": "outside the joint limits"}
+    counts = "".join(f", {v:,} {labels.get(k, k)}" for k, v in s.counts.items())
+    print(f"wrote {s.output}: {s.rows:,} rows from {s.input} ({s.method}): {s.computed:,} "
+          f"computed, {s.bad:,} bad input{counts}")
+    if s.check is not None:
+        reachable = s.computed - s.counts.get("unreachable", 0)
+        print(f"check: max |FK(q) - target| = {s.check[0]:.2e} mm, max |R - R_target| = "
+              f"{s.check[1]:.2e} over both solutions of the {reachable:,} reachable targets")
+    return 1 if s.bad else 0
 
 
 #: Each command: a function that adds its subparser (and sets ``func``).

@@ -1,0 +1,561 @@
+"""FK, IK and inverse dynamics over batch files: the work behind ``scara fk|ik|dyn --input``.
+
+:func:`run` reads the input a chunk at a time (:mod:`scara.batch_io`), computes the
+chunk's good rows with the batched kernels of :mod:`scara.batch` (or Pinocchio), and
+writes every row, bad ones included, before it reads the next chunk. The columns
+(CSV header names; an NPY row holds the same numbers in the same order):
+
+- ``fk``: in ``theta1_rad, theta2_rad, theta3_rad, d4_mm`` (NPY (N, 4)); out the 16
+  entries of T_base_tool row by row, ``T00 .. T33`` with the translation ``T03_mm,
+  T13_mm, T23_mm`` (NPY (N, 4, 4)), then ``within_limits, status``.
+- ``ik``: in ``x_mm, y_mm, z_mm, yaw_rad`` (NPY (N, 4)), or the 16 columns of
+  T_base_tool as ``fk`` writes them (NPY (N, 4, 4) or (N, 16)); out both branches,
+  ``sol1_theta1_rad .. sol1_d4_mm`` (theta2 >= 0) and ``sol2_..`` (theta2 < 0)
+  (NPY (N, 2, 4)), then ``reachable, singular, sol1_within_limits, sol2_within_limits,
+  status``. A singular target has sol1 = sol2; an unreachable one ``nan`` solutions.
+- ``dyn``: in q as for ``fk``, then ``theta1_dot_rad_per_s .. d4_dot_mm_per_s`` and
+  ``theta1_ddot_rad_per_s2 .. d4_ddot_mm_per_s2`` (NPY (N, 12) or (N, 3, 4)); out
+  ``tau1_Nm, tau2_Nm, tau3_Nm, tau4_N`` (NPY (N, 4)), then ``within_limits, status``.
+
+Flags are 1 or 0, ``nan`` where there is no value (a bad row; the limits of an
+unreachable target's solutions). ``status`` is ``ok``, a remark on a computed row
+(``outside limits: joint4``, ``unreachable: ...``) or ``bad input: <reason>`` for a row
+that could not be read, whose numbers are all ``nan``. NPY outputs hold the numbers
+only: bad rows are its ``nan`` rows.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scara import batch
+from scara.batch_io import (
+    CHUNK_ROWS,
+    BatchFileError,
+    Chunk,
+    Column,
+    Layout,
+    RowSource,
+    file_format,
+    open_output,
+    open_rows,
+)
+from scara.errors import InputError, ScaraError
+from scara.kinematics import REACH_TOL, ScaraGeometry, matrix_from_pose, pose_from_matrix
+from scara.params import RobotParams
+
+MM_PER_M = 1000.0
+#: Bad rows named one by one on stderr; the others are counted (and each is in a CSV
+#: output's status column), so a file with 1e5 bad rows prints 11 lines, not 1e5.
+BAD_ROWS_SHOWN = 10
+
+_Q = (Column("theta1", "angle"), Column("theta2", "angle"), Column("theta3", "angle"),
+      Column("d4", "length"))
+_DQ = tuple(Column(f"{c.name}_dot", "angular_rate" if c.kind == "angle" else "linear_rate")
+            for c in _Q)
+_DDQ = tuple(Column(f"{c.name}_ddot", "angular_acceleration" if c.kind == "angle"
+                    else "linear_acceleration") for c in _Q)
+
+#: Joint values (theta1, theta2, theta3 [rad], d4 [mm]).
+Q = Layout("q", _Q, (4,))
+#: Target positions and yaw (x, y, z [mm], yaw [rad]).
+POSE = Layout("pose", (Column("x", "length"), Column("y", "length"), Column("z", "length"),
+                       Column("yaw", "angle")), (4,))
+#: T_base_tool row by row, translation [mm].
+T_BASE_TOOL = Layout("T_base_tool", tuple(Column(f"T{r}{c}", "length" if c == 3 and r < 3
+                                                 else "none")
+                                          for r in range(4) for c in range(4)), (4, 4))
+#: A dynamic state: q, dq, ddq.
+STATE = Layout("state", _Q + _DQ + _DDQ, (3, 4))
+#: Joint torques and the joint-4 force.
+TAU = Layout("tau", (Column("tau1", "torque"), Column("tau2", "torque"),
+                     Column("tau3", "torque"), Column("tau4", "force")), (4,))
+#: Both IK branches.
+IK_SOLUTIONS = Layout("q_branches", tuple(Column(f"sol{k}_{c.name}", c.kind) for k in (1, 2)
+                                          for c in _Q), (2, 4))
+
+
+@dataclass
+class ChunkResult:
+    """What a job computed for one chunk.
+
+    Attributes:
+        values: (n, k) output numbers in the output's units.
+        flags: (n, m) int8 flags: 1, 0, or -1 for no value.
+        status: (n,) object array of status texts (``ok`` or a remark).
+        bad: 1-based row -> reason, for rows the job found bad (beyond the unreadable).
+        counts: Remarks counted, e.g. ``{"outside_limits": 3}``.
+        check: (max position error [mm], max rotation entry error) of FK(IK), or None.
+    """
+
+    values: np.ndarray
+    flags: np.ndarray
+    status: np.ndarray
+    bad: dict[int, str] = field(default_factory=dict)
+    counts: dict[str, int] = field(default_factory=dict)
+    check: tuple[float, float] | None = None
+
+
+#: compute(values [SI], layout, good rows, index of the first row, strict) -> result.
+Compute = Callable[[np.ndarray, Layout, np.ndarray, int, bool], ChunkResult]
+
+
+@dataclass(frozen=True)
+class Job:
+    """A batch command: what it reads, what it writes, how it computes a chunk.
+
+    Attributes:
+        command: ``fk``, ``ik`` or ``dyn``.
+        method: What computes it, e.g. ``closed-form FK (numba kernels)``.
+        layouts: Accepted input layouts, the preferred first.
+        output: The numeric output columns and the NPY row shape.
+        flags: Names of the flag columns.
+        deg: Angles in degrees (NPY input, every output).
+        compute: The chunk computation.
+    """
+
+    command: str
+    method: str
+    layouts: tuple[Layout, ...]
+    output: Layout
+    flags: tuple[str, ...]
+    deg: bool
+    compute: Compute
+
+
+@dataclass
+class BatchSummary:
+    """What a batch run did.
+
+    Attributes:
+        command: ``fk``, ``ik`` or ``dyn``.
+        method: What computed it.
+        input: The input file.
+        output: The output file.
+        layout: The input's layout (``q``, ``pose``, ``T_base_tool``, ``state``).
+        columns: The output's column names (numbers, flags, status; NPY: numbers only).
+        rows: Rows read (every one is written).
+        bad: Rows that were bad input (written as ``nan`` with the reason).
+        shown: (row, place, reason) of the first :data:`BAD_ROWS_SHOWN` bad rows.
+        counts: Remarks counted over the computed rows.
+        check: (max position error [mm], max rotation entry error) of FK(IK), or None.
+    """
+
+    command: str
+    method: str
+    input: str
+    output: str
+    layout: str = ""
+    columns: list[str] = field(default_factory=list)
+    rows: int = 0
+    bad: int = 0
+    shown: list[tuple[int, str, str]] = field(default_factory=list)
+    counts: dict[str, int] = field(default_factory=dict)
+    check: tuple[float, float] | None = None
+
+    @property
+    def computed(self) -> int:
+        """Rows computed (not bad input)."""
+        return self.rows - self.bad
+
+
+# ------------------------------------------------------------------------- running
+
+
+def run(job: Job, input_path: str | Path, output_path: str | Path, strict: bool = False,
+        progress: bool | None = None, chunk_rows: int = CHUNK_ROWS) -> BatchSummary:
+    """Run a batch job from an input file to an output file, a chunk at a time.
+
+    Args:
+        job: What to compute (:func:`fk_job`, :func:`ik_job`, :func:`dyn_job`).
+        input_path: ``.csv`` or ``.npy`` input.
+        output_path: ``.csv`` or ``.npy`` output, replaced only when the run succeeds.
+        strict: Stop at the first bad row (and, for ``fk`` and ``dyn``, the first row
+            outside the joint limits) with :class:`BatchFileError`; nothing is written.
+        progress: Show a progress bar on stderr; None shows one when stderr is a terminal.
+        chunk_rows: Rows per chunk.
+
+    Returns:
+        The summary (every input row is an output row).
+
+    Raises:
+        BatchFileError: An unusable input or output file, or ``strict`` and a bad row.
+    """
+    file_format(output_path)  # an unknown output type is refused before any reading
+    summary = BatchSummary(job.command, job.method, str(input_path), str(output_path))
+    with open_rows(input_path, job.layouts, deg=job.deg) as source:
+        numeric = job.output.headers(job.deg)
+        text = [*job.flags, "status"]
+        sink = open_output(output_path, numeric, text, job.output.row_shape, source.n_rows)
+        summary.layout = source.layout.name
+        summary.columns = numeric + (text if sink.format == "csv" else [])
+        with sink, _progress(source.n_rows, f"scara {job.command}", progress) as bar:
+            for chunk in source.chunks(chunk_rows):
+                result = _compute(job, source, chunk, strict, summary)
+                text_cells = _flag_text(result.flags) + "," + result.status
+                sink.write(result.values, text_cells)
+                bar.update(len(chunk.values))
+    return summary
+
+
+def _compute(job: Job, source: RowSource, chunk: Chunk, strict: bool,
+             summary: BatchSummary) -> ChunkResult:
+    n = len(chunk.values)
+    good = np.ones(n, dtype=bool)
+    good[[r - 1 - chunk.start for r in chunk.bad]] = False
+    result = job.compute(chunk.values, source.layout, good, chunk.start, strict)
+    bad = chunk.bad | result.bad
+    if strict and bad:
+        row = min(bad)
+        raise BatchFileError(source.path, f"{bad[row]} (--strict: stopped at the first bad "
+                             "row, nothing written)", row, source.where(row))
+    summary.rows += n
+    if bad:
+        rows = sorted(bad)
+        index = np.array(rows) - 1 - chunk.start
+        result.values[index] = np.nan
+        result.flags[index] = -1
+        result.status[index] = ["bad input: " + _cell(bad[r]) for r in rows]
+        summary.bad += len(rows)
+        room = BAD_ROWS_SHOWN - len(summary.shown)
+        summary.shown += [(r, source.where(r), bad[r]) for r in rows[:max(room, 0)]]
+    for key, count in result.counts.items():
+        summary.counts[key] = summary.counts.get(key, 0) + count
+    if result.check is not None:
+        old = summary.check or (0.0, 0.0)
+        summary.check = (max(old[0], result.check[0]), max(old[1], result.check[1]))
+    return result
+
+
+def _cell(text: str) -> str:
+    """A status text that is one CSV field: no comma, quote or line break inside."""
+    return text.replace(",", ";").replace('"', "'").replace("\n", " ").replace("\r", " ")
+
+
+def _flag_text(flags: np.ndarray) -> np.ndarray:
+    """(n, m) flags 1 / 0 / -1 -> (n,) object array of ``1,0,nan`` texts."""
+    m = flags.shape[1]
+    words = ("nan", "0", "1")
+    codes = ((flags.astype(np.int64) + 1) * 3 ** np.arange(m)).sum(axis=1)
+    table = [",".join(words[(code // 3**j) % 3] for j in range(m)) for code in range(3**m)]
+    return np.array(table, dtype=object)[codes]
+
+
+def _texts(codes: np.ndarray, describe: Callable[[int], str]) -> np.ndarray:
+    """(n,) object array of describe(code), each distinct code described once."""
+    unique, inverse = np.unique(codes, return_inverse=True)
+    return np.array([describe(int(c)) for c in unique], dtype=object)[inverse]
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def __enter__(self) -> _NoBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        pass
+
+
+def _progress(total: int, label: str, enabled: bool | None) -> Any:
+    """A tqdm bar on stderr, or a stand-in that shows nothing."""
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=label, unit=" rows", unit_scale=True, file=sys.stderr,
+                leave=False, dynamic_ncols=True)
+
+
+def _on_good(good: np.ndarray, out: np.ndarray, fn: Callable[..., np.ndarray],
+             *arrays: np.ndarray) -> None:
+    """out[good] = fn(*arrays[good]); straight into ``out`` when every row is good."""
+    if good.all():
+        result = fn(*arrays, out=out)
+        if result is not out:
+            out[...] = result
+    elif good.any():
+        out[good] = fn(*(a[good] for a in arrays), out=None)
+
+
+# ------------------------------------------------------------------------- limits
+
+
+def _limit_codes(q: np.ndarray, good: np.ndarray, g: ScaraGeometry) -> np.ndarray:
+    """(..., 4) joint values [SI] -> bit j set where joint j is outside its limits."""
+    outside = ~((q >= np.array(g.lower)) & (q <= np.array(g.upper))) & good[..., None]
+    return outside.astype(np.int64) @ (1 << np.arange(4))
+
+
+def _violations(code: int, g: ScaraGeometry) -> str:
+    return ", ".join(n for j, n in enumerate(g.names) if code >> j & 1)
+
+
+def _limit_reason(q: np.ndarray, code: int, g: ScaraGeometry, deg: bool) -> str:
+    """The first violation of one row, in the command line's units, as scara fk says it."""
+    j = next(j for j in range(4) if code >> j & 1)
+    if j == 3:
+        scale, unit = MM_PER_M, "mm"
+    else:
+        scale, unit = (180.0 / math.pi, "deg") if deg else (1.0, "rad")
+    return (f"{g.names[j]} = {q[j] * scale:.6g} {unit} is outside its limits "
+            f"[{g.lower[j] * scale:.6g}, {g.upper[j] * scale:.6g}] {unit}")
+
+
+def _strict_limits(q: np.ndarray, codes: np.ndarray, start: int, g: ScaraGeometry,
+                   deg: bool) -> dict[int, str]:
+    rows = np.flatnonzero(codes)
+    if not rows.size:
+        return {}
+    i = int(rows[0])
+    return {start + i + 1: _limit_reason(q[i], int(codes[i]), g, deg)}
+
+
+def _limit_status(codes: np.ndarray, g: ScaraGeometry) -> np.ndarray:
+    return _texts(codes, lambda c: "ok" if c == 0 else f"outside limits: {_violations(c, g)}")
+
+
+# ------------------------------------------------------------------------- the jobs
+
+
+def _kernels() -> str:
+    """Which backend of :mod:`scara.batch` computes ("numba kernels" or "numpy kernels")."""
+    return f"{batch.resolve_backend('auto')} kernels"
+
+
+def fk_job(params: RobotParams, backend: str = "closed-form", deg: bool = False) -> Job:
+    """Forward kinematics of every row: T_base_tool (translation mm) and the limit flag.
+
+    Args:
+        params: The robot (a 3RP SCARA).
+        backend: ``closed-form`` (the batched kernels) or ``pinocchio`` (the URDF model).
+        deg: Angles of an NPY input in degrees.
+
+    Raises:
+        ParameterError: The parameters are not a 3RP SCARA's.
+    """
+    from scara.kinematics import scara_geometry
+
+    g = scara_geometry(params)
+    if backend == "pinocchio":
+        from scara.model import Robot
+
+        robot = Robot(params)
+
+        def pose(q: np.ndarray, out: np.ndarray | None) -> np.ndarray:
+            return robot.tool_pose(q)
+
+        method = "Pinocchio FK"
+    else:
+        def pose(q: np.ndarray, out: np.ndarray | None) -> np.ndarray:
+            return batch.fk(q, g, out=out)
+
+        method = f"closed-form FK, {_kernels()}"
+
+    def compute(q: np.ndarray, layout: Layout, good: np.ndarray, start: int, strict: bool
+                ) -> ChunkResult:
+        n = len(q)
+        T = np.full((n, 4, 4), np.nan)
+        _on_good(good, T, pose, q)
+        T[:, :3, 3] *= MM_PER_M
+        codes = _limit_codes(q, good, g)
+        return ChunkResult(
+            values=T.reshape(n, 16), flags=(codes == 0).astype(np.int8)[:, None],
+            status=_limit_status(codes, g),
+            bad=_strict_limits(q, codes, start, g, deg) if strict else {},
+            counts={"outside_limits": int(np.count_nonzero(codes))})
+
+    return Job("fk", method, (Q,), T_BASE_TOOL, ("within_limits",), deg, compute)
+
+
+def ik_job(params: RobotParams, backend: str = "closed-form", deg: bool = False,
+           strict: bool = False) -> Job:
+    """Analytic IK of every row, both branches, with reachable/singular/limit flags.
+
+    Args:
+        params: The robot (a 3RP SCARA).
+        backend: The FK that checks the solutions: ``closed-form`` or ``pinocchio``.
+        deg: Angles of an NPY input, and of the output, in degrees.
+        strict: Enforce the joint-4 range: a target that needs d4 outside it is
+            unreachable (as ``scara ik --strict`` says of one target).
+
+    Raises:
+        ParameterError: The parameters are not a 3RP SCARA's.
+    """
+    from scara.kinematics import scara_geometry
+
+    g = scara_geometry(params)
+    d4_range = g.d4_limits if strict else None
+    if backend == "pinocchio":
+        from scara.model import Robot
+
+        check_fk: Callable[[np.ndarray], np.ndarray] = Robot(params).tool_pose
+    else:
+        def check_fk(q: np.ndarray) -> np.ndarray:
+            return batch.fk(q, g)
+
+    lo, hi = (v * MM_PER_M for v in g.d4_limits)
+    unreachable = {-1: f"unreachable: r > {g.r_max * MM_PER_M:g} mm (outside the annulus)",
+                   -2: f"unreachable: r < {g.r_min * MM_PER_M:g} mm (inside the annulus)",
+                   -3: f"unreachable: needs d4 outside [{lo:g}, {hi:g}] mm (--strict)"}
+
+    def describe(code: int) -> str:
+        if code < 0:
+            return unreachable[code]
+        parts = [f"sol{k + 1} outside limits: {_violations(code >> 4 * k & 15, g)}"
+                 for k in (0, 1) if code >> 4 * k & 15]
+        return "; ".join(parts) or "ok"
+
+    def compute(values: np.ndarray, layout: Layout, good: np.ndarray, start: int,
+                strict: bool) -> ChunkResult:
+        n = len(values)
+        good = good.copy()
+        bad: dict[int, str] = {}
+        if layout is T_BASE_TOOL:
+            targets = values.reshape(n, 4, 4)
+            pose = np.full((n, 4), np.nan)
+            rows = np.flatnonzero(good)
+            pose[rows], errors = _each_valid(pose_from_matrix, targets[rows], 4)
+            for i, reason in errors.items():
+                good[rows[i]] = False
+                bad[start + int(rows[i]) + 1] = reason
+        else:
+            pose = values
+        q = np.full((n, 2, 4), np.nan)
+        reachable = np.zeros(n, dtype=bool)
+        singular = np.zeros(n, dtype=bool)
+        within = np.zeros((n, 2, 4), dtype=bool)
+        if good.any():
+            found = batch.ik(pose[good], g, d4_range=d4_range)
+            q[good], reachable[good], singular[good] = found.q, found.reachable, found.singular
+            within[good] = found.within_limits
+        codes = np.zeros(n, dtype=np.int64)
+        r = np.hypot(pose[:, 0], pose[:, 1])
+        lost = good & ~reachable
+        codes[lost] = np.where(r[lost] > g.r_max + REACH_TOL, -1,
+                               np.where(r[lost] < g.r_min - REACH_TOL, -2, -3))
+        bits = (~within).astype(np.int64) @ (1 << np.arange(4))  # (n, 2) joints outside
+        codes[reachable] = bits[reachable, 0] | bits[reachable, 1] << 4
+        flags = np.stack([reachable, singular, bits[:, 0] == 0, bits[:, 1] == 0],
+                         axis=1).astype(np.int8)
+        flags[~reachable, 2:] = -1
+        out = q.reshape(n, 8).copy()
+        out[:, [3, 7]] *= MM_PER_M
+        if deg:
+            out[:, [0, 1, 2, 4, 5, 6]] = np.degrees(out[:, [0, 1, 2, 4, 5, 6]])
+        check = None
+        if reachable.any():
+            target = (targets[reachable] if layout is T_BASE_TOOL
+                      else matrix_from_pose(pose[reachable]))
+            T = check_fk(q[reachable].reshape(-1, 4)).reshape(-1, 2, 4, 4)
+            error = T - target[:, None]
+            check = (float(np.max(np.linalg.norm(error[..., :3, 3], axis=-1))) * MM_PER_M,
+                     float(np.max(np.abs(error[..., :3, :3]))))
+        return ChunkResult(
+            values=out, flags=flags, status=_texts(codes, describe), bad=bad,
+            counts={"unreachable": int(np.count_nonzero(lost)),
+                    "singular": int(np.count_nonzero(singular)),
+                    "outside_limits": int(np.count_nonzero(reachable & (codes > 0)))},
+            check=check)
+
+    method = "analytic IK, both branches" + (
+        f", d4 within [{lo:g}, {hi:g}] mm" if strict else "") + (
+        f", checked by {'Pinocchio' if backend == 'pinocchio' else 'closed-form'} FK")
+    return Job("ik", method, (POSE, T_BASE_TOOL), IK_SOLUTIONS,
+               ("reachable", "singular", "sol1_within_limits", "sol2_within_limits"), deg,
+               compute)
+
+
+def _each_valid(fn: Callable[[np.ndarray], np.ndarray], rows: np.ndarray, width: int
+                ) -> tuple[np.ndarray, dict[int, str]]:
+    """Apply fn to rows, naming the rows on which it raises: (results, index -> message).
+
+    fn is called on the whole array; where it raises a ScaraError, on halves, down to the
+    single rows that are bad, so a few bad rows among many cost a few calls, not one a row.
+    """
+    out = np.full((len(rows), width), np.nan)
+    errors: dict[int, str] = {}
+
+    def visit(lo: int, hi: int) -> None:
+        try:
+            out[lo:hi] = fn(rows[lo:hi])
+        except ScaraError as e:
+            if hi - lo == 1:
+                errors[lo] = str(e)
+                return
+            mid = (lo + hi) // 2
+            visit(lo, mid)
+            visit(mid, hi)
+
+    if len(rows):
+        visit(0, len(rows))
+    return out, errors
+
+
+def dyn_job(params: RobotParams, method: str = "closed-form", deg: bool = False) -> Job:
+    """Inverse dynamics tau = M(q) ddq + V(q, dq) + G(q) of every row, with the limit flag.
+
+    Args:
+        params: The robot (a 3RP SCARA).
+        method: ``closed-form`` (the batched kernel), ``pinocchio`` (RNEA) or
+            ``newton-euler`` (:mod:`scara.newton_euler`).
+        deg: Angles (and their rates) of an NPY input in degrees.
+
+    Raises:
+        ParameterError: The parameters are not a 3RP SCARA's.
+        InputError: Unknown method.
+    """
+    from scara.kinematics import scara_geometry
+
+    g = scara_geometry(params)
+    if method == "closed-form":
+        def torques(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, out: np.ndarray | None
+                    ) -> np.ndarray:
+            return batch.inverse_dynamics(q, dq, ddq, params, out=out)
+
+        name = f"closed-form inverse dynamics, {_kernels()}"
+    elif method == "pinocchio":
+        from scara.model import Robot
+
+        robot = Robot(params)
+
+        def torques(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, out: np.ndarray | None
+                    ) -> np.ndarray:
+            return robot.inverse_dynamics(q, dq, ddq)
+
+        name = "Pinocchio RNEA"
+    elif method == "newton-euler":
+        from scara import newton_euler
+
+        def torques(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, out: np.ndarray | None
+                    ) -> np.ndarray:
+            return newton_euler.inverse_dynamics(q, dq, ddq, params)
+
+        name = "own Newton-Euler recursion"
+    else:
+        raise InputError("method", f"unknown method {method!r}")
+
+    def compute(values: np.ndarray, layout: Layout, good: np.ndarray, start: int,
+                strict: bool) -> ChunkResult:
+        n = len(values)
+        q, dq, ddq = (np.ascontiguousarray(values[:, k:k + 4]) for k in (0, 4, 8))
+        tau = np.full((n, 4), np.nan)
+        _on_good(good, tau, torques, q, dq, ddq)
+        codes = _limit_codes(q, good, g)
+        return ChunkResult(
+            values=tau, flags=(codes == 0).astype(np.int8)[:, None],
+            status=_limit_status(codes, g),
+            bad=_strict_limits(q, codes, start, g, deg) if strict else {},
+            counts={"outside_limits": int(np.count_nonzero(codes))})
+
+    return Job("dyn", name, (STATE,), TAU, ("within_limits",), deg, compute)
