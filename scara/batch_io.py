@@ -193,7 +193,7 @@ class RowSource:
         self.path = str(path)
         self._f = f
 
-    def chunks(self, rows: int = CHUNK_ROWS) -> Iterator[Chunk]:
+    def chunks(self, rows: int) -> Iterator[Chunk]:
         """The rows, ``rows`` at a time, in SI, bad rows NaN and named."""
         raise NotImplementedError
 
@@ -277,7 +277,7 @@ class _CsvSource(RowSource):
     def where(self, row: int) -> str:
         return f"row {row} (line {row + 1})"
 
-    def chunks(self, rows: int = CHUNK_ROWS) -> Iterator[Chunk]:
+    def chunks(self, rows: int) -> Iterator[Chunk]:
         start = 0
         while lines := list(islice(self._f, rows)):
             values, bad = self._parse(lines, start)
@@ -415,7 +415,7 @@ class _NpySource(RowSource):
     def where(self, row: int) -> str:
         return f"row {row} (index {row - 1})"
 
-    def chunks(self, rows: int = CHUNK_ROWS) -> Iterator[Chunk]:
+    def chunks(self, rows: int) -> Iterator[Chunk]:
         for start in range(0, self.n_rows, rows):
             n = min(rows, self.n_rows - start)
             if self._fortran is not None:

@@ -27,6 +27,7 @@ only: bad rows are its ``nan`` rows.
 from __future__ import annotations
 
 import math
+import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,9 +36,8 @@ from typing import Any
 
 import numpy as np
 
-from scara import batch
+from scara import batch, batch_io
 from scara.batch_io import (
-    CHUNK_ROWS,
     BatchFileError,
     Chunk,
     Column,
@@ -170,7 +170,7 @@ class BatchSummary:
 
 
 def run(job: Job, input_path: str | Path, output_path: str | Path, strict: bool = False,
-        progress: bool | None = None, chunk_rows: int = CHUNK_ROWS) -> BatchSummary:
+        progress: bool | None = None, chunk_rows: int | None = None) -> BatchSummary:
     """Run a batch job from an input file to an output file, a chunk at a time.
 
     Args:
@@ -180,7 +180,7 @@ def run(job: Job, input_path: str | Path, output_path: str | Path, strict: bool 
         strict: Stop at the first bad row (and, for ``fk`` and ``dyn``, the first row
             outside the joint limits) with :class:`BatchFileError`; nothing is written.
         progress: Show a progress bar on stderr; None shows one when stderr is a terminal.
-        chunk_rows: Rows per chunk.
+        chunk_rows: Rows per chunk; None for :data:`scara.batch_io.CHUNK_ROWS`.
 
     Returns:
         The summary (every input row is an output row).
@@ -197,7 +197,7 @@ def run(job: Job, input_path: str | Path, output_path: str | Path, strict: bool 
         summary.layout = source.layout.name
         summary.columns = numeric + (text if sink.format == "csv" else [])
         with sink, _progress(source.n_rows, f"scara {job.command}", progress) as bar:
-            for chunk in source.chunks(chunk_rows):
+            for chunk in source.chunks(chunk_rows or batch_io.CHUNK_ROWS):
                 result = _compute(job, source, chunk, strict, summary)
                 text_cells = _flag_text(result.flags) + "," + result.status
                 sink.write(result.values, text_cells)
@@ -249,9 +249,9 @@ def _flag_text(flags: np.ndarray) -> np.ndarray:
 
 
 def _texts(codes: np.ndarray, describe: Callable[[int], str]) -> np.ndarray:
-    """(n,) object array of describe(code), each distinct code described once."""
+    """(n,) object array of describe(code) as CSV fields, each distinct code described once."""
     unique, inverse = np.unique(codes, return_inverse=True)
-    return np.array([describe(int(c)) for c in unique], dtype=object)[inverse]
+    return np.array([_cell(describe(int(c))) for c in unique], dtype=object)[inverse]
 
 
 class _NoBar:
@@ -273,8 +273,14 @@ def _progress(total: int, label: str, enabled: bool | None) -> Any:
         return _NoBar()
     from tqdm import tqdm
 
+    try:
+        known = min(os.get_terminal_size(sys.stderr.fileno())) > 0
+    except (OSError, ValueError):
+        known = False
+    # tqdm draws nothing on a terminal that reports no size (a bare pseudo-terminal).
+    size: dict[str, Any] = {"dynamic_ncols": True} if known else {"ncols": 80, "nrows": 24}
     return tqdm(total=total, desc=label, unit=" rows", unit_scale=True, file=sys.stderr,
-                leave=False, dynamic_ncols=True)
+                leave=False, **size)
 
 
 def _on_good(good: np.ndarray, out: np.ndarray, fn: Callable[..., np.ndarray],
@@ -298,7 +304,7 @@ def _limit_codes(q: np.ndarray, good: np.ndarray, g: ScaraGeometry) -> np.ndarra
 
 
 def _violations(code: int, g: ScaraGeometry) -> str:
-    return ", ".join(n for j, n in enumerate(g.names) if code >> j & 1)
+    return " and ".join(n for j, n in enumerate(g.names) if code >> j & 1)  # no comma: CSV
 
 
 def _limit_reason(q: np.ndarray, code: int, g: ScaraGeometry, deg: bool) -> str:
@@ -407,7 +413,7 @@ def ik_job(params: RobotParams, backend: str = "closed-form", deg: bool = False,
     lo, hi = (v * MM_PER_M for v in g.d4_limits)
     unreachable = {-1: f"unreachable: r > {g.r_max * MM_PER_M:g} mm (outside the annulus)",
                    -2: f"unreachable: r < {g.r_min * MM_PER_M:g} mm (inside the annulus)",
-                   -3: f"unreachable: needs d4 outside [{lo:g}, {hi:g}] mm (--strict)"}
+                   -3: f"unreachable: needs d4 outside {lo:g} mm to {hi:g} mm (--strict)"}
 
     def describe(code: int) -> str:
         if code < 0:
@@ -485,20 +491,19 @@ def _each_valid(fn: Callable[[np.ndarray], np.ndarray], rows: np.ndarray, width:
     """
     out = np.full((len(rows), width), np.nan)
     errors: dict[int, str] = {}
-
-    def visit(lo: int, hi: int) -> None:
+    # A loop over a stack, not a recursive closure: that would be a reference cycle that
+    # keeps every chunk's arrays alive until the garbage collector happens to run.
+    spans = [(0, len(rows))] if len(rows) else []
+    while spans:
+        lo, hi = spans.pop()
         try:
             out[lo:hi] = fn(rows[lo:hi])
         except ScaraError as e:
             if hi - lo == 1:
                 errors[lo] = str(e)
-                return
-            mid = (lo + hi) // 2
-            visit(lo, mid)
-            visit(mid, hi)
-
-    if len(rows):
-        visit(0, len(rows))
+            else:
+                mid = (lo + hi) // 2
+                spans += [(mid, hi), (lo, mid)]
     return out, errors
 
 
