@@ -1,0 +1,36 @@
+"""scripts/bench_files.py runs at a small N in the suite, so it cannot rot."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "bench_files.py"
+
+
+def test_bench_files_small_run(tmp_path):
+    out_json = tmp_path / "table.json"
+    done = subprocess.run([sys.executable, str(SCRIPT), "--rows", "300", "--json",
+                           str(out_json), "--keep", str(tmp_path / "files")],
+                          capture_output=True, text=True, check=False, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    payload = json.loads(out_json.read_text())
+    assert payload["rows"] == 300 and payload["baseline"]["peak_rss_mb"] > 0
+    cases = [c["case"] for c in payload["cases"]]
+    assert len(cases) == 7 and cases[0] == "fk, CSV -> CSV"
+    lines = done.stdout.splitlines()
+    for c in payload["cases"]:
+        # the script checked each output has every row; the table prints the JSON's numbers
+        assert c["rows"] == 300 and c["peak_rss_mb"] > 0 and c["output_mb"] > 0
+        printed = next(line for line in lines if line.startswith(c["case"]))
+        assert f"{c['peak_rss_mb']:.0f}" in printed and f"{c['wall_s']:.2f}" in printed
+    assert (tmp_path / "files" / "T.csv").read_text().count("\n") == 301  # header + rows
+
+
+def test_bench_files_refuses_bad_rows():
+    done = subprocess.run([sys.executable, str(SCRIPT), "--rows", "0"], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 2 and "--rows must be at least 1" in done.stderr
