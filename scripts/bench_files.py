@@ -4,9 +4,11 @@ Writes random inputs (joint values within the limits, their poses, dynamic state
 CSV and NPY into a scratch folder, then runs the installed ``scara`` once per case,
 each in its own process, and measures its wall time and its peak resident memory
 (``os.wait4``'s ``ru_maxrss``, what ``/usr/bin/time -v`` calls "Maximum resident set
-size"). A one-row run gives the baseline: what the interpreter, numpy, Pinocchio and
-the numba kernels hold before any data. Each output is read back to check that it has
-N rows and that every row was computed.
+size"). Linux folds the launching process's memory into a child's ``ru_maxrss`` at
+``exec``, so the inputs are written by a separate process and this one stays small;
+its own peak is printed and must stay below every child's. A one-row run gives the
+baseline: what the interpreter, numpy, Pinocchio and the numba kernels hold before
+any data. Each output is read back to check that it has N rows.
 
 Usage: python scripts/bench_files.py [--rows N] [--json FILE] [--keep DIR]
 """
@@ -17,6 +19,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import shutil
 import subprocess
 import sys
@@ -98,7 +101,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the table here")
     parser.add_argument("--keep", type=Path, metavar="DIR",
                         help="make the files in DIR and keep them (default: a scratch folder)")
+    parser.add_argument("--write-inputs", type=Path, metavar="DIR", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.write_inputs is not None:  # the separate process that makes the inputs
+        write_inputs(args.write_inputs, args.rows, args.seed)
+        return 0
     if args.rows < 1:
         parser.error("--rows must be at least 1")
     scara = shutil.which("scara", path=str(Path(sys.executable).parent))
@@ -107,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     folder = args.keep or Path(tempfile.mkdtemp(prefix="scara-bench-files-"))
     folder.mkdir(parents=True, exist_ok=True)
     try:
-        write_inputs(folder, args.rows, args.seed)
+        subprocess.run([sys.executable, __file__, "--rows", str(args.rows), "--seed",
+                        str(args.seed), "--write-inputs", str(folder)], check=True)
         write_csv(folder / "one.csv", ["theta1_rad", "theta2_rad", "theta3_rad", "d4_mm"],
                   np.array([[0.0, 0.0, 0.0, 200.0]]))
         base_wall, base_rss, _ = measure([scara, "fk", "--input", str(folder / "one.csv"),
@@ -122,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"case": name, "rows": args.rows,
                          "input_mb": (folder / src).stat().st_size / 1e6,
                          "output_mb": (folder / out).stat().st_size / 1e6,
-                         "wall_s": wall, "us_per_row": (wall - base_wall) / args.rows * 1e6,
+                         "wall_s": wall, "us_per_row": wall / args.rows * 1e6,
                          "peak_rss_mb": rss, "above_baseline_mb": rss - base_rss})
     finally:
         if args.keep is None:
@@ -130,16 +138,22 @@ def main(argv: list[str] | None = None) -> int:
     cpu = next((line.split(":", 1)[1].strip() for line in
                 Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")),
                platform.processor()) if Path("/proc/cpuinfo").exists() else platform.processor()
+    launcher = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"{args.rows:,} rows a file; {os.cpu_count()} CPUs, {cpu}; one process a run. "
-          f"Baseline (a one-row file): {base_wall:.2f} s, peak RSS {base_rss:.0f} MB.")
-    print(format_table(["case", "input MB", "output MB", "wall s", "us/row (minus baseline)",
+          f"Baseline (a one-row file): {base_wall:.2f} s, peak RSS {base_rss:.0f} MB "
+          f"(this launcher: {launcher:.0f} MB).")
+    print(format_table(["case", "input MB", "output MB", "wall s", "us/row",
                         "peak RSS MB", "above baseline MB"],
                        [[r["case"], f"{r['input_mb']:.1f}", f"{r['output_mb']:.1f}",
                          f"{r['wall_s']:.2f}", f"{r['us_per_row']:.2f}",
                          f"{r['peak_rss_mb']:.0f}", f"{r['above_baseline_mb']:.0f}"]
                         for r in rows]))
+    if launcher >= min(base_rss, *(r["peak_rss_mb"] for r in rows)):
+        sys.stderr.write("the launcher's memory may hide the children's: peak RSS invalid\n")
+        return 1
     if args.json:
         args.json.write_text(json.dumps({"rows": args.rows, "cpus": os.cpu_count(), "cpu": cpu,
+                                         "launcher_peak_rss_mb": launcher,
                                          "baseline": {"wall_s": base_wall,
                                                       "peak_rss_mb": base_rss},
                                          "cases": rows}, indent=2))
