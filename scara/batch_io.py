@@ -48,6 +48,8 @@ from scara.errors import ScaraError
 CHUNK_ROWS = 16_384
 
 _DEG = math.pi / 180.0
+#: Longest header line read [bytes]: a binary file's first "line" could be all of it.
+_MAX_HEADER = 1 << 16
 
 #: Every kind of column: its accepted units and their factor to SI. The first unit is the
 #: command line's (mm, rad, ...); the second of an angular kind is the one of ``--deg``.
@@ -257,7 +259,10 @@ class _CsvSource(RowSource):
     def __init__(self, path: str | Path, f: BinaryIO, layouts: Sequence[Layout],
                  deg: bool) -> None:
         super().__init__(path, f)
-        header = f.readline()
+        header = f.readline(_MAX_HEADER)
+        if len(header) == _MAX_HEADER and not header.endswith(b"\n"):
+            raise BatchFileError(path, f"the header line is longer than {_MAX_HEADER} bytes: "
+                                 "not a CSV batch file")
         if not header.strip():
             raise BatchFileError(path, "empty file: the first line must be the header ("
                                  f"{','.join(layouts[0].headers())})")

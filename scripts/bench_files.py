@@ -19,7 +19,6 @@ import argparse
 import json
 import os
 import platform
-import resource
 import shutil
 import subprocess
 import sys
@@ -86,6 +85,17 @@ def measure(argv: list[str]) -> tuple[float, float, int]:
     return wall, usage.ru_maxrss / 1024.0, proc.returncode  # ru_maxrss: kB on Linux
 
 
+def own_peak_mb() -> float:
+    """This process's own peak RSS [MB]: VmHWM of its memory map, what a child inherits.
+
+    Not getrusage's ru_maxrss: that one also holds what the process that started this
+    one had (folded in at exec), e.g. a test runner's memory.
+    """
+    status = Path("/proc/self/status").read_text()
+    return next(float(line.split()[1]) for line in status.splitlines()
+                if line.startswith("VmHWM:")) / 1024.0  # kB
+
+
 def rows_in(path: Path) -> int:
     if path.suffix == ".npy":
         return int(np.load(path, mmap_mode="r").shape[0])
@@ -138,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     cpu = next((line.split(":", 1)[1].strip() for line in
                 Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")),
                platform.processor()) if Path("/proc/cpuinfo").exists() else platform.processor()
-    launcher = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    launcher = own_peak_mb()
     print(f"{args.rows:,} rows a file; {os.cpu_count()} CPUs, {cpu}; one process a run. "
           f"Baseline (a one-row file): {base_wall:.2f} s, peak RSS {base_rss:.0f} MB "
           f"(this launcher: {launcher:.0f} MB).")

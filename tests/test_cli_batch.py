@@ -67,11 +67,11 @@ def assert_one_line_error(code, out, err, *words):
         assert w in err, err
 
 
-def write_csv(path: Path, header, rows, newline="\n", bom=False):
+def write_csv(path: Path, header, rows, newline="\n", bom=False, last_newline=True):
     """A CSV file with exact (repr) numbers; rows may hold strings, written as they are."""
     lines = [",".join(header)] + [",".join(v if isinstance(v, str) else repr(float(v))
                                            for v in row) for row in rows]
-    data = newline.join(lines) + newline
+    data = newline.join(lines) + (newline if last_newline else "")
     path.write_bytes((b"\xef\xbb\xbf" if bom else b"") + data.encode())
     return path
 
@@ -205,13 +205,15 @@ def test_fk_npy_in_and_out(tmp_path, capsys, qs):
 
 
 def test_units_in_the_header_are_converted(tmp_path, capsys, qs):
-    """Degrees and metres, shuffled columns, an extra column, CRLF, a byte-order mark."""
+    """Degrees and metres, shuffled columns, an extra column, CRLF, a byte-order mark, no
+    line break after the last row."""
     q = qs[:200]
     write_csv(tmp_path / "q.csv", Q_HEADER, q_mm(q))
     run_cli(capsys, "fk", "--input", tmp_path / "q.csv", "--output", tmp_path / "ref.csv")
     rows = [[f"note{k}", q[k, 3], *np.degrees(q[k, :3])] for k in range(len(q))]
     write_csv(tmp_path / "q_deg_m.csv", ["note", "d4_m", "theta1_deg", "theta2_deg",
-                                         "theta3_deg"], rows, newline="\r\n", bom=True)
+                                         "theta3_deg"], rows, newline="\r\n", bom=True,
+              last_newline=False)
     code, _, err = run_cli(capsys, "fk", "--input", tmp_path / "q_deg_m.csv", "--output",
                            tmp_path / "T.csv")
     assert code == 0 and "3 of 200 rows are outside the joint limits" in err
@@ -578,6 +580,7 @@ def _npy_bytes(tmp_path, array, **kwargs):
      ["column 'd4_mm' appears twice"]),
     ("latin1.csv", b"theta1_rad,theta2_rad,theta3_rad,d4_mm,\xe9\n",
      ["the header line is not UTF-8 text"]),
+    ("binary.csv", bytes(range(11, 256)) * 300, ["the header line is longer than 65536 bytes"]),
     ("garbage.npy", b"not an npy file at all", ["not a readable .npy file"]),
     ("shape.npy", "(5, 3)", ["holds an array of shape (5, 3); expected (N, 4)"]),
     ("flat.npy", "(4,)", ["holds an array of shape (4,); expected (N, 4)"]),
