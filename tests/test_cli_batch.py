@@ -764,8 +764,9 @@ def test_progress_bar_on_a_terminal(q10k, tmp_path, size):
     stdout, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0
     text = seen.decode(errors="replace")
-    assert "scara fk:" in text and "100%|" in text and "10.0k/10.0k" in text, text
-    assert " rows/s]" in text
+    # tqdm draws its first frame at once (later ones at most every 0.1 s: a fast run
+    # may show no other before the bar is erased at the end).
+    assert "scara fk:   0%|" in text and "/10.0k [" in text and " rows/s]" in text, text
     assert b"%|" not in stdout and stdout.startswith(b"wrote ")
 
 
