@@ -39,7 +39,7 @@ from scara.params import RobotParams, default_params
 REACH_TOL = 1e-9
 #: |t2| or |pi - |t2|| below this [rad] merges the two branches into one singular
 #: solution, with t2 snapped to 0 or pi. The position error that snapping causes is
-#: below a1 a2 tol^2 / (2 r) < 1e-13 m.
+#: below a1 a2 tol^2 / (2 r): 1.2e-13 m at the outer edge, 6.2e-13 m at the inner one.
 BRANCH_MERGE_TOL = 1e-6
 #: Largest accepted tilt of a target's tool z axis from straight down [rad].
 TILT_TOL = 1e-6
