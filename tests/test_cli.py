@@ -10,26 +10,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_one_line_error, run
 
-from scara.cli import main
 from scara.kinematics import forward_kinematics
 
 DATA1 = ["1.4193", "0.2916", "0.1978", "419.5398"]
 DATA1_POSE = ["-4.4469", "494.7289", "-361.5398", "1.9087"]
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def assert_one_line_error(code, out, err, *words):
-    assert code == 2
-    assert err.count("\n") == 1 and err.endswith("\n"), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in err, err
 
 
 def test_info_prints_both_tables(capsys):

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import random_q
+from conftest import assert_one_line_error, random_q
+from conftest import run as run_cli
 
 from scara import batch, batch_io, dynamics, newton_euler
 from scara.batch_jobs import BAD_ROWS_SHOWN, fk_job, run
@@ -53,18 +54,8 @@ STATE_HEADER = [*Q_HEADER, "theta1_dot_rad_per_s", "theta2_dot_rad_per_s",
                 "theta2_ddot_rad_per_s2", "theta3_ddot_rad_per_s2", "d4_ddot_mm_per_s2"]
 
 
-def run_cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def assert_one_line_error(code, out, err, *words):
-    assert code == 2, err
-    assert err.count("\n") == 1 and err.endswith("\n"), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in err, err
 
 
 def write_csv(path: Path, header, rows, newline="\n", bom=False, last_newline=True):

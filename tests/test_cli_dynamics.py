@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_one_line_error, run
 
 from scara import dynamics, jacobian, newton_euler, numerical_ik, verify
-from scara.cli import main
 from scara.model import Robot
 
 PANDA = str(Path(__file__).resolve().parent / "data" / "panda_mdh.toml")
@@ -18,18 +18,8 @@ STATE = ["0.3", "0.8", "-0.5", "200"]
 RATES = ["--dq", "1", "0.5", "-0.7", "100", "--ddq", "0.2", "0.3", "0.4", "500"]
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def assert_one_line_error(code, out, err, *words):
-    assert code == 2
-    assert err.count("\n") == 1 and err.endswith("\n"), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in err, err
 
 
 # ------------------------------------------------------------------ scara dyn

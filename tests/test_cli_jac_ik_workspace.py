@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_cli import assert_one_line_error, run
+from conftest import assert_one_line_error, run
 
 from scara.jacobian import geometric_jacobian, tool_jacobian
 from scara.kinematics import forward_kinematics

@@ -23,7 +23,7 @@ import meshcat
 import numpy as np
 import pytest
 import umsgpack
-from test_cli import assert_one_line_error, run
+from conftest import assert_one_line_error, run
 
 from scara import viewer
 from scara.errors import (
