@@ -107,14 +107,36 @@ def q_units(args: argparse.Namespace, params: RobotParams) -> list[str]:
     return ["mm" if j.type == "prismatic" else angle_unit(args) for j in params.moving_joints]
 
 
-def _precision(text: str) -> int:
-    """Parse --precision: an integer from 0 to 15."""
+def _integer(lower: int, upper: int | None = None, what: str = "") -> Callable[[str], int]:
+    """An argparse type: an integer in [lower, upper] (upper None: no bound)."""
+    span = what or (f"in {lower}..{upper}" if upper is not None else f">= {lower}")
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < lower or (upper is not None and value > upper):
+            raise argparse.ArgumentTypeError(f"{value} is not {span}")
+        return value
+
+    return parse
+
+
+#: --precision (decimals of the text output), --port (a TCP port), counts (>= 1).
+_precision = _integer(0, 15)
+_port = _integer(1, 65535, "a TCP port (1..65535)")
+_count = _integer(1, None, "a positive integer")
+
+
+def _positive(text: str) -> float:
+    """Parse a positive finite number (argparse type)."""
     try:
-        value = int(text)
+        value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 0 <= value <= 15:
-        raise argparse.ArgumentTypeError(f"{value} is not in 0..15")
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive finite number")
     return value
 
 
@@ -490,41 +512,8 @@ def _run_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _port(text: str) -> int:
-    """Parse --port: a TCP port, 1 to 65535."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"{value} is not a TCP port (1..65535)")
-    return value
-
-
 # ------------------------------------------------------------------ issue 3: numerical IK,
 # Jacobians, workspace
-
-
-def _positive(text: str) -> float:
-    """Parse a positive finite number (argparse type)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive finite number")
-    return value
-
-
-def _count(text: str) -> int:
-    """Parse a positive integer (argparse type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not a positive integer")
-    return value
 
 
 def _add_ik_numerical_options(p: argparse.ArgumentParser) -> None:
