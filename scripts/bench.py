@@ -279,6 +279,13 @@ def against_rtb(robot: Robot, repeats: int, n_batch: int, n_ik: int,
         results = solve_all()
         single[method] = {"us": median_time(solve_all, max(1, repeats // 2)) / n_ik * 1e6,
                           "success": float(np.mean([r.success for r in results]))}
+    # One target through the compiled batch solver (closed forms, not Pinocchio).
+    def one_by_one() -> None:
+        for k in range(n_ik):
+            numerical_ik.solve_batch(targets[k], q0[k], "newton",
+                                     tol_position=SAME_TOLERANCE, tol_yaw=SAME_TOLERANCE)
+
+    single_compiled = median_time(one_by_one, max(1, repeats // 2)) / n_ik * 1e6
     batched: dict[str, Any] = {}
     for method in ("newton", "dls"):
         def solve_batch(method: str = method) -> Any:
@@ -288,7 +295,8 @@ def against_rtb(robot: Robot, repeats: int, n_batch: int, n_ik: int,
         batched[method] = {"us": median_time(solve_batch, repeats) / n_ik * 1e6,
                            "success": float(solve_batch().success.mean())}
     out["ik"] = {"targets": n_ik, "ik_LM_us": t_lm * 1e6, "ik_LM_success": lm_success,
-                 "analytic_batch_us": t_analytic * 1e6, "single": single, "batched": batched}
+                 "analytic_batch_us": t_analytic * 1e6, "single": single, "batched": batched,
+                 "single_compiled_us": single_compiled}
     return out
 
 
@@ -337,6 +345,9 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
         ratio = single / ik["ik_LM_us"]
         add("single-target numerical IK (Pinocchio) vs ik_LM", ratio, "<= 2x slower",
             ratio <= 2, "fastest of newton, dls")
+        ratio = ik["single_compiled_us"] / ik["ik_LM_us"]
+        add("single-target numerical IK, compiled (closed forms) vs ik_LM", ratio,
+            "<= 2x slower", ratio <= 2, "newton via solve_batch on one target")
         batched = min(ik["batched"][m]["us"] for m in ik["batched"])
         ratio = ik["ik_LM_us"] / batched
         add("batched numerical IK vs ik_LM", ratio, ">= 10x faster", ratio >= 10,
@@ -415,6 +426,9 @@ def report(results: dict[str, Any]) -> str:
                      *[[f"IK: ik_LM vs scara {m} (single, Pinocchio), us/solve",
                         fmt(ik["ik_LM_us"]), fmt(ik["single"][m]["us"]),
                         f"{ik['ik_LM_us'] / ik['single'][m]['us']:.2f}"] for m in ik["single"]],
+                     ["IK: ik_LM vs scara newton (one target, compiled), us/solve",
+                      fmt(ik["ik_LM_us"]), fmt(ik["single_compiled_us"]),
+                      f"{ik['ik_LM_us'] / ik['single_compiled_us']:.2f}"],
                      *[[f"IK: ik_LM vs scara {m} (batched), us/target", fmt(ik["ik_LM_us"]),
                         fmt(ik["batched"][m]["us"]),
                         f"{ik['ik_LM_us'] / ik['batched'][m]['us']:.1f}"]

@@ -52,6 +52,7 @@ def test_every_target_is_marked_met_or_missed(bench):
                      "batch analytic IK (both branches) vs ik_LM",
                      "batch inverse dynamics vs rtb batch rne",
                      "single-target numerical IK (Pinocchio) vs ik_LM",
+                     "single-target numerical IK, compiled (closed forms) vs ik_LM",
                      "batched numerical IK vs ik_LM",
                      "wrapper overhead over raw Pinocchio (checked)",
                      "wrapper overhead over raw Pinocchio (check=False)"):
