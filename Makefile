@@ -64,7 +64,11 @@ urdf: install
 	$(BIN)/scara urdf --out urdf/scara.urdf
 
 # issue 3: the report's Table 6, measured (about a minute), and the README's pictures
-.PHONY: ik-table
+.PHONY: ik-table bench
+bench: install-test
+	mkdir -p out
+	$(BIN)/python scripts/bench.py --json out/bench.json
+
 ik-table: install-test
 	$(BIN)/python scripts/compare_ik.py --plot docs/img/ik_convergence.png
 	$(BIN)/scara workspace --png docs/img/workspace.png

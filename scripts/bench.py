@@ -268,7 +268,9 @@ def against_rtb(robot: Robot, repeats: int, n_batch: int, n_ik: int,
     solutions = lm()
     lm_success = float(np.mean([s.success for s in solutions]))
     t_lm = median_time(lm, max(1, repeats // 2)) / n_ik
-    t_analytic = median_time(lambda: batch.ik(targets), repeats) / n_ik
+    # The analytic IK per pose, as a batch: on the n_batch poses of the FK rows above.
+    poses = pose_from_matrix(forward_kinematics(q))
+    t_analytic = median_time(lambda: batch.ik(poses), repeats) / n_batch
     single: dict[str, Any] = {}
     for method in ("newton", "dls"):
         def solve_all(method: str = method) -> list[Any]:
@@ -384,7 +386,8 @@ def report(results: dict[str, Any]) -> str:
            f"roboticstoolbox {m['versions']['roboticstoolbox']}; medians of "
            f"{results['repeats']} runs", ""]
     out += ["### Single calls (us per call)", "", table(
-        ["call", "raw Pinocchio", "Robot", "ratio", "Robot check=False", "ratio"],
+        ["call", "raw Pinocchio", "Robot", "Robot / raw", "Robot check=False",
+         "check=False / raw"],
         [[r["call"], fmt(r["raw_us"]), fmt(r["checked_us"]), f"{r['checked_ratio']:.2f}",
           fmt(r["unchecked_us"]), f"{r['unchecked_ratio']:.2f}"] for r in results["single"]]),
         ""]
@@ -411,7 +414,8 @@ def report(results: dict[str, Any]) -> str:
         out += ["### Against roboticstoolbox-python, side by side", "",
                 f"(same robot: max |difference| FK {a['fk']:.1e}, jacob0 {a['jacob0']:.1e}, "
                 f"rne {a['rne']:.1e} N m)", "", table(
-                    ["operation", "roboticstoolbox", "scara", "ratio"],
+                    ["operation", "roboticstoolbox", "scara",
+                     "roboticstoolbox / scara (> 1: scara faster)"],
                     [["batch FK, ns/row", fmt(rtb["fk"]["rtb_ns"]), fmt(rtb["fk"]["scara_ns"]),
                       f"{rtb['fk']['rtb_ns'] / rtb['fk']['scara_ns']:.1f}"],
                      ["J_base (jacob0 per row), ns/row", fmt(rtb["jacob0"]["rtb_ns"]),
@@ -420,7 +424,7 @@ def report(results: dict[str, Any]) -> str:
                      ["batch inverse dynamics (rne), ns/row", fmt(rtb["rne"]["rtb_ns"]),
                       fmt(rtb["rne"]["scara_ns"]),
                       f"{rtb['rne']['rtb_ns'] / rtb['rne']['scara_ns']:.1f}"],
-                     ["IK: ik_LM vs batch analytic (both branches), us/target",
+                     ["IK: ik_LM (per solve) vs batch analytic (both branches, per pose), us",
                       fmt(ik["ik_LM_us"]), fmt(ik["analytic_batch_us"]),
                       f"{ik['ik_LM_us'] / ik['analytic_batch_us']:.0f}"],
                      *[[f"IK: ik_LM vs scara {m} (single, Pinocchio), us/solve",

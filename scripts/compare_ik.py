@@ -16,7 +16,7 @@ rate, the median and 95th percentile of the iterations, the convergence order ob
 in the residual history (median over the successful solves), the median time per
 solve, how often the singular safeguards acted, and how often the solve ended on the
 analytic branch nearest the initial guess (wrapped joint distance over theta1..theta3).
-A second table times the vectorised ``solve_batch`` (closed forms) on the same sets.
+A second table times the batched ``solve_batch`` (closed forms) on the same sets.
 
 Usage: python scripts/compare_ik.py [--n N] [--seed S] [--plot FILE] [--json FILE]
 """
@@ -135,6 +135,7 @@ def summarise(results: list[NumericalIKResult], seconds: np.ndarray,
 
 
 def run_batch(method: str, targets: np.ndarray, q0: np.ndarray) -> dict[str, float]:
+    solve_batch(targets[:2], q0[:2], method)  # compile (numba) before the clock starts
     t0 = time.perf_counter()
     batch = solve_batch(targets, q0, method)
     seconds = time.perf_counter() - t0
@@ -250,7 +251,11 @@ def main(argv: list[str] | None = None) -> int:
           "residuals above 1e-13;\n nearest: share of successful solves ending on the "
           "analytic branch nearest the initial guess)")
     print()
-    print("Vectorised solve_batch (closed-form FK and J, numpy), same targets and starts:")
+    from scara.batch import resolve_backend
+
+    kernel = ("compiled (numba) for newton and dls, numpy for pinv"
+              if resolve_backend("auto") == "numba" else "numpy")
+    print(f"Batched solve_batch (closed-form FK and J; {kernel}), same targets and starts:")
     print(format_table(["targets", "method", "success", "median it.", "time/target (us)"],
                        batch_rows))
     if args.plot:
