@@ -63,6 +63,25 @@ def median_time(fn: Callable[[], Any], repeats: int, number: int = 1) -> float:
     return statistics.median(times)
 
 
+def interleaved(fns: tuple[Callable[[], Any], ...], repeats: int, number: int
+                ) -> list[float]:
+    """Median time per call of each of ``fns``, measured in turn within every repeat.
+
+    Taking the variants in turn, repeat after repeat, exposes them to the same moments
+    of a noisy machine, so their ratios are steadier than those of separate medians.
+    """
+    for fn in fns:
+        fn()
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for k, fn in enumerate(fns):
+            start = time.perf_counter()
+            for _ in range(number):
+                fn()
+            times[k].append((time.perf_counter() - start) / number)
+    return [statistics.median(t) for t in times]
+
+
 def machine() -> dict[str, Any]:
     model = "unknown"
     try:
@@ -118,8 +137,8 @@ def single_calls(robot: Robot, repeats: int, number: int) -> list[dict[str, Any]
     rows = []
     for name, raw, checked, unchecked in cases:
         np.testing.assert_allclose(checked(), raw(), rtol=0, atol=1e-15)  # same numbers
-        t_raw, t_checked, t_unchecked = (median_time(f, repeats, number)
-                                         for f in (raw, checked, unchecked))
+        t_raw, t_checked, t_unchecked = interleaved((raw, checked, unchecked), repeats,
+                                                    number)
         rows.append({"call": name, "raw_us": t_raw * 1e6, "checked_us": t_checked * 1e6,
                      "unchecked_us": t_unchecked * 1e6, "checked_ratio": t_checked / t_raw,
                      "unchecked_ratio": t_unchecked / t_raw})
@@ -288,14 +307,21 @@ def against_rtb(robot: Robot, repeats: int, n_batch: int, n_ik: int,
                                      tol_position=SAME_TOLERANCE, tol_yaw=SAME_TOLERANCE)
 
     single_compiled = median_time(one_by_one, max(1, repeats // 2)) / n_ik * 1e6
+    # The batched solver over many targets (its per-call cost spread over them), drawn
+    # as the ones above: reachable, from starts within +-0.5 rad, +-50 mm.
+    n_many = max(n_ik, min(n_batch, 10_000))
+    qm, _, _ = random_states(rng, n_many)
+    many = pose_from_matrix(forward_kinematics(qm))
+    q0_many = qm + rng.uniform(-0.5, 0.5, qm.shape) * [1.0, 1.0, 1.0, 0.1]
+    q0_many[:, 3] = np.clip(q0_many[:, 3], 0.102, 0.302)
     batched: dict[str, Any] = {}
     for method in ("newton", "dls"):
         def solve_batch(method: str = method) -> Any:
-            return numerical_ik.solve_batch(targets, q0, method, tol_position=SAME_TOLERANCE,
-                                            tol_yaw=SAME_TOLERANCE)
+            return numerical_ik.solve_batch(many, q0_many, method,
+                                            tol_position=SAME_TOLERANCE, tol_yaw=SAME_TOLERANCE)
 
-        batched[method] = {"us": median_time(solve_batch, repeats) / n_ik * 1e6,
-                           "success": float(solve_batch().success.mean())}
+        batched[method] = {"us": median_time(solve_batch, repeats) / n_many * 1e6,
+                           "success": float(solve_batch().success.mean()), "targets": n_many}
     out["ik"] = {"targets": n_ik, "ik_LM_us": t_lm * 1e6, "ik_LM_success": lm_success,
                  "analytic_batch_us": t_analytic * 1e6, "single": single, "batched": batched,
                  "single_compiled_us": single_compiled}
@@ -439,8 +465,10 @@ def report(results: dict[str, Any]) -> str:
                        for m in ik["batched"]]]),
                 "", f"IK success over {ik['targets']} targets: ik_LM "
                 f"{ik['ik_LM_success']:.1%}; " + ", ".join(
-                    f"{m} {ik['single'][m]['success']:.1%} (single), "
-                    f"{ik['batched'][m]['success']:.1%} (batched)" for m in ik["single"]), ""]
+                    f"{m} {ik['single'][m]['success']:.1%} (single)" for m in ik["single"])
+                + "; batched over " + ", ".join(
+                    f"{ik['batched'][m]['targets']:,} targets, {m} "
+                    f"{ik['batched'][m]['success']:.1%}" for m in ik["batched"]), ""]
     mem = results["memory"]
     out += [f"peak memory of FK on N = {mem['n']:.0e}: {mem['peak_mb']:.0f} MB traced "
             f"(output {mem['output_mb']:.0f} MB, input {mem['input_mb']:.0f} MB)", ""]
