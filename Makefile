@@ -1,6 +1,7 @@
 # Two commands on a fresh machine:
 #   make demo   creates .venv, installs scara, prints the DH table, FK of the report's
-#               data 1 and both IK branches,
+#               data 1 and both IK branches, a singular Jacobian, the dynamics at rest,
+#               the table of every cross-check,
 #               and writes the 3D viewer's static page of data 1 (out/scara_data1.html)
 #   make test   creates .venv if missing, installs scara with its test extras (and
 #               Debian's chromium with apt-get when it is missing), runs the whole suite
@@ -51,6 +52,15 @@ demo: install-viewer
 	@echo
 	@echo "== scara ik -4.4469 494.7289 -361.5398 1.9087   (report Table 4, data 1)"
 	@$(BIN)/scara ik -4.4469 494.7289 -361.5398 1.9087
+	@echo
+	@echo "== scara jac 0 0 0 200   (report 6.3: the stretched arm is singular)"
+	@$(BIN)/scara jac 0 0 0 200
+	@echo
+	@echo "== scara dyn 0 0 0 200   (report 7.2, corrected: G4 = -m4 g)"
+	@$(BIN)/scara dyn 0 0 0 200
+	@echo
+	@echo "== scara verify --samples 2000   (every cross-check of the project)"
+	@$(BIN)/scara verify --samples 2000
 	@echo
 	@echo "== scara view -4.4469 494.7289 -361.5398 1.9087 --html out/scara_data1.html   (both branches in 3D)"
 	@mkdir -p out
