@@ -276,7 +276,8 @@ def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
         InputError: Wrong shapes or non-finite rows.
         BackendError: Unknown or missing backend.
     """
-    p = dynamics.dynamics_params(params) if params is not None else _default_dynamics()
+    p = (dynamics.dynamics_params(params) if params is not None
+         else dynamics.default_dynamics_params())
     q = _rows("q", q, (4,))
     dq = _rows("dq", dq, (4,))
     ddq = _rows("ddq", ddq, (4,))
@@ -296,10 +297,6 @@ def inverse_dynamics(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     _chunked(len(q), compute, chunk)
     return tau
 
-
-@cache
-def _default_dynamics() -> dynamics.ScaraDynamicsParams:
-    return dynamics.dynamics_params()
 
 
 def _dynamics_constants(p: dynamics.ScaraDynamicsParams) -> np.ndarray:

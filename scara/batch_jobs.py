@@ -49,9 +49,8 @@ from scara.batch_io import (
 )
 from scara.errors import InputError, ScaraError
 from scara.kinematics import REACH_TOL, ScaraGeometry, matrix_from_pose, pose_from_matrix
-from scara.params import RobotParams
+from scara.params import MM_PER_M, RobotParams
 
-MM_PER_M = 1000.0
 #: Bad rows named one by one on stderr; the others are counted (and each is in a CSV
 #: output's status column), so a file with 1e5 bad rows prints 11 lines, not 1e5.
 BAD_ROWS_SHOWN = 10

@@ -20,9 +20,8 @@ from typing import Any, NoReturn
 import numpy as np
 
 from scara.errors import ParameterError, ScaraError
-from scara.params import RobotParams, default_params, load_params
+from scara.params import MM_PER_M, RobotParams, default_params, load_params
 
-MM_PER_M = 1000.0
 #: argparse's own test for "is this a negative number, not an option" misses -1e-3,
 #: -inf and -nan; this one lets them through as values (which are then checked).
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",

@@ -114,6 +114,7 @@ centre of mass sits on the shaft (SPEC choice 2).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -222,16 +223,17 @@ def dynamics_params(params: RobotParams | None = None) -> ScaraDynamicsParams:
                                d1=joints[0].d, d12=joints[0].d + joints[1].d)
 
 
-_DEFAULT: list[ScaraDynamicsParams] = []
+@cache
+def default_dynamics_params() -> ScaraDynamicsParams:
+    """The report's SCARA's closed-form constants (computed once)."""
+    return dynamics_params(default_params())
 
 
 def _resolve(params: RobotParams | ScaraDynamicsParams | None) -> ScaraDynamicsParams:
     if isinstance(params, ScaraDynamicsParams):
         return params
     if params is None:
-        if not _DEFAULT:
-            _DEFAULT.append(dynamics_params(default_params()))
-        return _DEFAULT[0]
+        return default_dynamics_params()
     return dynamics_params(params)
 
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -140,14 +141,10 @@ def scara_geometry(params: RobotParams | None = None) -> ScaraGeometry:
     )
 
 
-_DEFAULT: list[ScaraGeometry] = []
-
-
+@cache
 def default_geometry() -> ScaraGeometry:
-    """The report's SCARA geometry (cached)."""
-    if not _DEFAULT:
-        _DEFAULT.append(scara_geometry(default_params()))
-    return _DEFAULT[0]
+    """The report's SCARA geometry (computed once)."""
+    return scara_geometry(default_params())
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
@@ -443,21 +440,3 @@ def _fit_revolute_limits(angles: np.ndarray, g: ScaraGeometry) -> np.ndarray:
             out[..., i] = np.where(use, b, out[..., i])
             ok |= use
     return out
-
-
-def joint_limit_violations(q: np.ndarray, geometry: ScaraGeometry | None = None
-                           ) -> list[tuple[str, float, float, float, str]]:
-    """The joints of one configuration that lie outside their limits.
-
-    Args:
-        q: (4,) joint values [rad, rad, rad, m].
-        geometry: Limits and names; None for the report's SCARA.
-
-    Returns:
-        (name, value, lower, upper, unit) for each violating joint [rad or m].
-    """
-    g = geometry or default_geometry()
-    q = as_finite("q", q, (4,))
-    units = ("rad", "rad", "rad", "m")
-    return [(g.names[i], float(q[i]), g.lower[i], g.upper[i], units[i])
-            for i in range(4) if not g.lower[i] <= q[i] <= g.upper[i]]

@@ -61,7 +61,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cache, cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -722,15 +722,11 @@ def analytic_branch(q: np.ndarray, pose: np.ndarray, geometry: ScaraGeometry | N
     return solutions[best].branch, solutions[best].label
 
 
-_ROBOT: list[Robot] = []
-
-
+@cache
 def _default_robot() -> Robot:
-    if not _ROBOT:
-        from scara.model import Robot
+    from scara.model import Robot
 
-        _ROBOT.append(Robot())
-    return _ROBOT[0]
+    return Robot()
 
 
 def solve(target: object, q0: object = None, method: Method | str = "dls", *,

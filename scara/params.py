@@ -38,6 +38,9 @@ from scara.errors import ParameterError
 Convention = Literal["modified", "standard"]
 JointType = Literal["revolute", "prismatic", "fixed"]
 
+#: Millimetres per metre: the command line's lengths against the library's [mm/m].
+MM_PER_M = 1000.0
+
 #: Conversion to SI: value_si = value * num / den (division keeps 225 mm -> 0.225 m exact).
 _LENGTH_UNITS: dict[str, tuple[float, float]] = {"m": (1.0, 1.0), "cm": (1.0, 100.0),
                                                  "mm": (1.0, 1000.0)}

@@ -29,14 +29,13 @@ import numpy as np
 from scara.errors import InputError, MissingDependencyError
 from scara.jacobian import manipulability
 from scara.kinematics import ScaraGeometry, inverse_kinematics_batch, scara_geometry
-from scara.params import RobotParams, default_params
+from scara.params import MM_PER_M, RobotParams, default_params
 
 #: Grid sizes accepted by :func:`workspace` (cells along each axis).
 MIN_RESOLUTION, MAX_RESOLUTION = 11, 4001
 #: The grid reaches this far beyond the outer radius [m], so the outside shows.
 MARGIN = 0.05
 BRANCHES = ("branch 1 (theta2 >= 0)", "branch 2 (theta2 < 0)")
-MM = 1000.0
 
 
 @dataclass(frozen=True)
@@ -199,14 +198,14 @@ def draw_workspace(ws: Workspace, path: str | Path, dpi: float = 100.0) -> Works
 
     cmap = mpl.colormaps["viridis"].with_extremes(bad=(0, 0, 0, 0))
     w_max = float(np.nanmax(ws.manipulability)) if np.isfinite(ws.manipulability).any() else 1.0
-    norm = mpl.colors.Normalize(vmin=0.0, vmax=w_max * MM**2)
+    norm = mpl.colors.Normalize(vmin=0.0, vmax=w_max * MM_PER_M**2)
     fig = Figure(figsize=(12.0, 10.5), dpi=dpi)
     FigureCanvasAgg(fig)
     fig.subplots_adjust(left=0.07, right=0.88, bottom=0.1, top=0.9, wspace=0.3, hspace=0.3)
     grid = fig.add_gridspec(2, 2)
     axes = {"top": fig.add_subplot(grid[0, 0]), "side": fig.add_subplot(grid[0, 1]),
             "branch1": fig.add_subplot(grid[1, 0]), "branch2": fig.add_subplot(grid[1, 1])}
-    half = (ws.x[-1] + (ws.x[1] - ws.x[0]) / 2.0) * MM
+    half = (ws.x[-1] + (ws.x[1] - ws.x[0]) / 2.0) * MM_PER_M
     extent = (-half, half, -half, half)
     either_w = np.fmax(ws.manipulability[0], ws.manipulability[1])
     images = []
@@ -214,10 +213,10 @@ def draw_workspace(ws: Workspace, path: str | Path, dpi: float = 100.0) -> Works
                            ("branch1", ws.manipulability[0], "top view: " + BRANCHES[0]),
                            ("branch2", ws.manipulability[1], "top view: " + BRANCHES[1])):
         ax = axes[name]
-        images.append(ax.imshow(np.ma.masked_invalid(w * MM**2), origin="lower",
+        images.append(ax.imshow(np.ma.masked_invalid(w * MM_PER_M**2), origin="lower",
                                 extent=extent, cmap=cmap, norm=norm, interpolation="nearest"))
         for radius, colour in ((ws.r_min, "tab:red"), (ws.r_max, "tab:orange")):
-            ax.add_patch(Circle((0.0, 0.0), radius * MM, fill=False, color=colour,
+            ax.add_patch(Circle((0.0, 0.0), radius * MM_PER_M, fill=False, color=colour,
                                 linestyle="--", linewidth=1.2))
         ax.set_xlim(-half, half)
         ax.set_ylim(-half, half)
@@ -226,14 +225,14 @@ def draw_workspace(ws: Workspace, path: str | Path, dpi: float = 100.0) -> Works
         ax.set_ylabel("y (mm)")
         ax.set_title(title, fontsize=10)
     side = axes["side"]
-    z_lo, z_hi = ws.z_range[0] * MM, ws.z_range[1] * MM
-    side_w = np.fmax(ws.side_manipulability[0], ws.side_manipulability[1]) * MM**2
-    dr = (ws.r[1] - ws.r[0]) * MM
+    z_lo, z_hi = ws.z_range[0] * MM_PER_M, ws.z_range[1] * MM_PER_M
+    side_w = np.fmax(ws.side_manipulability[0], ws.side_manipulability[1]) * MM_PER_M**2
+    dr = (ws.r[1] - ws.r[0]) * MM_PER_M
     side.imshow(np.ma.masked_invalid(side_w[None, :]), origin="lower", aspect="auto",
-                extent=(ws.r[0] * MM - dr / 2, ws.r[-1] * MM + dr / 2, z_lo, z_hi),
+                extent=(ws.r[0] * MM_PER_M - dr / 2, ws.r[-1] * MM_PER_M + dr / 2, z_lo, z_hi),
                 cmap=cmap, norm=norm, interpolation="nearest")
     for radius, colour in ((ws.r_min, "tab:red"), (ws.r_max, "tab:orange")):
-        side.axvline(radius * MM, color=colour, linestyle="--", linewidth=1.2)
+        side.axvline(radius * MM_PER_M, color=colour, linestyle="--", linewidth=1.2)
     for z in (z_lo, z_hi):
         side.axhline(z, color="grey", linestyle=":", linewidth=1.0)
     side.set_xlim(0.0, half)
@@ -242,15 +241,16 @@ def draw_workspace(ws: Workspace, path: str | Path, dpi: float = 100.0) -> Works
     side.set_xlabel("r = sqrt(x^2 + y^2) (mm)")
     side.set_ylabel("tool z (mm)")
     side.set_title(f"side view, either branch: tool z from {z_lo:.6g} mm to {z_hi:.6g} mm "
-                   f"(d4 in [{ws.lower[3] * MM:.6g}, {ws.upper[3] * MM:.6g}] mm)", fontsize=10)
+                   f"(d4 in [{ws.lower[3] * MM_PER_M:.6g}, {ws.upper[3] * MM_PER_M:.6g}] mm)",
+                   fontsize=10)
     colourbar_axes = fig.add_axes((0.91, 0.1, 0.015, 0.8))
     fig.colorbar(images[0], cax=colourbar_axes,
                  label="manipulability a1 a2 |sin theta2| (mm^2)")
     fig.legend(handles=[
         Line2D([], [], color="tab:red", linestyle="--",
-               label=f"r = {ws.r_min * MM:.6g} mm: singular, theta2 = pi (folded)"),
+               label=f"r = {ws.r_min * MM_PER_M:.6g} mm: singular, theta2 = pi (folded)"),
         Line2D([], [], color="tab:orange", linestyle="--",
-               label=f"r = {ws.r_max * MM:.6g} mm: singular, theta2 = 0 (stretched)"),
+               label=f"r = {ws.r_max * MM_PER_M:.6g} mm: singular, theta2 = 0 (stretched)"),
         Line2D([], [], color="grey", linestyle=":", label="tool z limits"),
     ], loc="lower center", ncol=3, fontsize=9, frameon=False)
     limits = ", ".join(f"q{i + 1} in [{lo:.4g}, {hi:.4g}] rad"

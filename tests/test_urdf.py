@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import itertools
 import math
 from pathlib import Path
@@ -257,4 +256,4 @@ def test_urdf_is_read_back_by_yourdfpy_from_disk(tmp_path, params):
     path = write_urdf(params, tmp_path / "x.urdf")
     robot = yourdfpy.URDF.load(str(path), load_meshes=False)
     assert robot.robot.name == params.name
-    assert io.StringIO(path.read_text()).read().startswith('<?xml version="1.0"')
+    assert path.read_text() == generate_urdf(params)
