@@ -10,7 +10,6 @@ the calling thread's Pinocchio ``Data`` (see :class:`scara.model.Robot`).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -22,7 +21,6 @@ from scara._arrays import as_float_array
 from scara.errors import InputError
 
 _F64 = np.dtype(np.float64)
-_isfinite = math.isfinite
 _rnea = pin.rnea
 _crba = pin.crba
 
@@ -32,6 +30,7 @@ class RobotDynamics:
 
     model: pin.Model
     _local: Any
+    _atomic: pin.Data | None
 
     @property
     def nq(self) -> int:
@@ -71,11 +70,19 @@ class RobotDynamics:
         the general path then names the input.
         """
         try:  # the fast path: float64 (nq,) arrays, and a finite result (see above)
-            if not check or (q.dtype is _F64 and dq.dtype is _F64 and ddq.dtype is _F64):  # type: ignore[union-attr]
-                if not check or q.ndim == dq.ndim == ddq.ndim == 1:  # type: ignore[union-attr]
-                    tau = _rnea(self.model, self._local.data, q, dq, ddq)
-                    if not check or _isfinite(sum(tau.tolist())):
-                        return tau
+            if not check:
+                return _rnea(self.model, self._atomic or self._local.data, q, dq, ddq)
+            if (
+                q.dtype is _F64  # type: ignore[union-attr]
+                and dq.dtype is _F64  # type: ignore[union-attr]
+                and ddq.dtype is _F64  # type: ignore[union-attr]
+                and q.ndim == dq.ndim == ddq.ndim == 1  # type: ignore[union-attr]
+            ):  # (Pinocchio checks the size, and would take (nq, 1) arrays)
+                tau = _rnea(self.model, self._atomic or self._local.data, q, dq, ddq)
+                a, b, c, d = tau.tolist()
+                s = a + b + c + d  # NaN if any value is NaN or infinite
+                if s - s == 0.0:
+                    return tau
         except (AttributeError, TypeError, ValueError):
             pass
         return self._each(
@@ -106,9 +113,15 @@ class RobotDynamics:
         Raises:
             InputError: Wrong shape or not finite.
         """
-        try:  # the fast path, as in tool_pose
-            if not check or (q.dtype is _F64 and _isfinite(sum(q.tolist()))):  # type: ignore[union-attr]
-                return _crba(self.model, self._local.data, q)
+        try:  # the fast path, as in Robot.tool_pose (one call: the atomic Data)
+            if check:
+                a, b, c, d = q.tolist()  # type: ignore[union-attr]
+                s = a + b + c + d
+                fast = q.dtype is _F64 and s - s == 0.0  # type: ignore[union-attr]
+            else:
+                fast = True
+            if fast:
+                return _crba(self.model, self._atomic or self._local.data, q)
         except (AttributeError, TypeError, ValueError):
             pass
         return self._each(

@@ -8,7 +8,7 @@ does not wrap.
 
 from __future__ import annotations
 
-import math
+import sys
 import threading
 from functools import cached_property
 from pathlib import Path
@@ -34,10 +34,15 @@ JACOBIAN_FRAMES: dict[str, tuple[pin.ReferenceFrame, tuple[int, ...] | None]] = 
 #: The names before ``frame``: ``reference="world_aligned" | "local"``, still accepted.
 _REFERENCES = {"world_aligned": "base", "local": "tool"}
 
+#: Whether one Pinocchio call runs to its end before another Python thread runs. In a
+#: CPython with the GIL it does: a C++ call that never releases the GIL (Pinocchio's
+#: bindings do not; the test suite checks that threads sharing a Data through such calls
+#: get the serial results) is atomic for the other Python threads. A free-threaded
+#: CPython has no such lock, and every call then computes in the per-thread Data.
+CALLS_ARE_ATOMIC: bool = getattr(sys, "_is_gil_enabled", lambda: True)()
+
 # Module-level names for the hot paths (a global lookup instead of two attribute ones).
-_ndarray = np.ndarray
 _F64 = np.dtype(np.float64)
-_isfinite = math.isfinite
 _forward_kinematics = pin.forwardKinematics
 _update_frame_placement = pin.updateFramePlacement
 _compute_frame_jacobian = pin.computeFrameJacobian
@@ -59,9 +64,12 @@ class Robot(RobotDynamics):
     """Pinocchio model of a robot described by a parameter file.
 
     **Threads.** A Robot may be shared by threads: every method computes in the calling
-    thread's own ``pinocchio.Data`` (created on its first call there), and the model
-    is only read, so concurrent calls give the results of serial ones. The arrays a
-    method returns are new ones, never views of the Data. What is not safe: changing
+    thread's own ``pinocchio.Data`` (created on its first call there), or, where it is
+    one Pinocchio call that returns a new array (the fast paths of the Jacobian, RNEA
+    and CRBA), in a Data that only such calls use, which the GIL serialises (see
+    :data:`CALLS_ARE_ATOMIC`); the model is only read, so concurrent calls give the
+    results of serial ones. The arrays a method returns are new ones, never views of
+    the Data. What is not safe: changing
     ``robot.model`` (e.g. its gravity) while another thread computes, and sharing one
     thread's ``robot.data`` with another.
 
@@ -71,9 +79,11 @@ class Robot(RobotDynamics):
     **Inputs.** Joint arguments are checked (real numbers of the right shape, finite:
     float64, float32, integers and lists are accepted; complex numbers, strings,
     booleans and ragged nesting are refused with an :class:`~scara.errors.InputError`).
-    A C-contiguous or strided float64 (nq,) array takes a fast path whose check costs
-    a fraction of Pinocchio's call; ``check=False`` (FK, Jacobian, RNEA, CRBA) skips
-    even that.
+    A native-endian float64 (4,) array takes a fast path: its values as Python floats
+    and one sum, finite only when every value is (about 0.15 us, a third of Pinocchio's
+    call). Other byte orders (which Pinocchio would read as garbage), other dtypes and
+    other shapes take the general path; ``check=False`` (FK, Jacobian, RNEA, CRBA)
+    skips even the fast check.
 
     Args:
         params: The robot; None for the report's SCARA (the packaged parameter file).
@@ -120,6 +130,8 @@ class Robot(RobotDynamics):
         self.tool_frame_id = self.model.getFrameId(self.params.tool_frame)
         self._q_shape = (int(self.model.nq),)
         self._local = _ThreadData(self.model)
+        #: The Data of single Pinocchio calls (None: they use the per-thread one).
+        self._atomic: pin.Data | None = self.model.createData() if CALLS_ARE_ATOMIC else None
 
     @cached_property
     def geometry(self) -> ScaraGeometry:
@@ -174,12 +186,17 @@ class Robot(RobotDynamics):
         Raises:
             InputError: Not real numbers, wrong shape or not finite.
         """
-        try:  # the fast path: a finite float64 (nq,) array (Pinocchio checks the size)
-            fast = not check or (q.dtype is _F64 and _isfinite(sum(q.tolist())))  # type: ignore[union-attr]
+        try:  # the fast path: a float64 (4,) array of finite values (see the class docstring)
+            if check:
+                a, b, c, d = q.tolist()  # type: ignore[union-attr]
+                s = a + b + c + d  # NaN if any value is NaN or infinite (inf - inf, too)
+                fast = q.dtype is _F64 and s - s == 0.0  # type: ignore[union-attr]
+            else:
+                fast = True
             if fast:
-                data = self._local.data
+                data = self._local.data  # (two calls: the per-thread Data)
                 _forward_kinematics(self.model, data, q)
-        except (AttributeError, TypeError, ValueError):  # not an array, or not (nq,)
+        except (AttributeError, TypeError, ValueError):  # not an array, or not (4,)
             fast = False
         if not fast:
             return self.frame_pose(q, self.params.tool_frame)
@@ -240,12 +257,14 @@ class Robot(RobotDynamics):
         self,
         q: ArrayLike,
         frame: str = "base",
-        *,
         at: str | None = None,
         check: bool = True,
         reference: str | None = None,
     ) -> NDArray[np.float64]:
         """Frame Jacobian by Pinocchio (``computeFrameJacobian``).
+
+        (``at``, ``check`` and ``reference`` are not keyword-only: a keyword-only
+        default costs a dictionary lookup per call, a sixth of the check's budget.)
 
         Args:
             q: (nq,) joint values [rad, m], or (..., nq) for a loop over configurations.
@@ -268,11 +287,21 @@ class Robot(RobotDynamics):
         Raises:
             InputError: Not real numbers, wrong shape, not finite, unknown frame.
         """
-        if frame == "base" and at is None and reference is None:
-            try:  # the fast path, as in tool_pose
-                if not check or (q.dtype is _F64 and _isfinite(sum(q.tolist()))):  # type: ignore[union-attr]
+        if at is None and reference is None and frame == "base":
+            try:  # the fast path, as in tool_pose (one call: the atomic Data)
+                if check:
+                    a, b, c, d = q.tolist()  # type: ignore[union-attr]
+                    s = a + b + c + d
+                    fast = q.dtype is _F64 and s - s == 0.0  # type: ignore[union-attr]
+                else:
+                    fast = True
+                if fast:
                     return _compute_frame_jacobian(
-                        self.model, self._local.data, q, self.tool_frame_id, _LOCAL_WORLD_ALIGNED
+                        self.model,
+                        self._atomic or self._local.data,
+                        q,
+                        self.tool_frame_id,
+                        _LOCAL_WORLD_ALIGNED,
                     )
             except (AttributeError, TypeError, ValueError):
                 pass

@@ -120,6 +120,45 @@ def test_the_fast_path_still_checks(robot, bad):
             call(bad)
 
 
+def test_the_fast_path_refuses_a_non_finite_value_in_any_joint(robot):
+    """NaN, +inf and -inf in each of the four joints, in each argument: InputError from
+    the fast path's checks (a float64 (4,) array), for every checked method."""
+    z = np.zeros(4)
+    calls = {
+        "tool_pose": lambda q: robot.tool_pose(q),
+        "jacobian": lambda q: robot.jacobian(q),
+        "mass_matrix": lambda q: robot.mass_matrix(q),
+        "rnea q": lambda q: robot.inverse_dynamics(q, z, z),
+        "rnea dq": lambda q: robot.inverse_dynamics(z + 0.2, q, z),
+        "rnea ddq": lambda q: robot.inverse_dynamics(z + 0.2, z, q),
+    }
+    for name, call in calls.items():
+        for k in range(4):
+            for bad in (np.nan, np.inf, -np.inf):
+                q = np.array([0.3, -0.4, 0.5, 0.2])
+                q[k] = bad
+                with pytest.raises(InputError, match="finite"):
+                    call(q)
+                    pytest.fail(f"{name} took {q}")
+
+
+def test_other_byte_orders_and_dtypes_give_the_native_results(robot):
+    """Pinocchio reads a big-endian array's bytes as native doubles (garbage): such
+    arrays, like float32 and integer ones, take the general path and its conversion."""
+    q = np.array([0.3, -0.4, 0.5, 0.2])
+    for other in (q.astype(">f8"), q.astype(np.float32).astype(">f4"), q.astype(np.float16)):
+        native = other.astype(np.float64)
+        np.testing.assert_array_equal(robot.tool_pose(other), robot.tool_pose(native))
+        np.testing.assert_array_equal(robot.jacobian(other), robot.jacobian(native))
+        np.testing.assert_array_equal(robot.mass_matrix(other), robot.mass_matrix(native))
+        np.testing.assert_array_equal(
+            robot.inverse_dynamics(other, other, other),
+            robot.inverse_dynamics(native, native, native),
+        )
+    big = q.astype(">f8")
+    np.testing.assert_allclose(robot.jacobian(big), robot.jacobian(q), rtol=0, atol=1e-15)
+
+
 # ------------------------------------------------------------------ inputs, frames
 
 
@@ -316,3 +355,65 @@ def test_a_shared_robot_gives_serial_results_in_threads():
     t.start()
     t.join()
     assert other[0] is not robot.data
+
+
+def test_one_data_is_safe_for_single_pinocchio_calls_and_not_for_two():
+    """What CALLS_ARE_ATOMIC relies on, and that the harness would see it fail: threads
+    sharing one Data through single calls that return a new array (Jacobian, RNEA,
+    CRBA) get the serial results; through the two calls of FK (forwardKinematics, then
+    updateFramePlacement) they read each other's configurations."""
+    import pinocchio as pin
+
+    from scara.model import CALLS_ARE_ATOMIC
+
+    robot = Robot()
+    model, frame, shared = robot.model, robot.tool_frame_id, robot.model.createData()
+    rng = np.random.default_rng(74)
+    n = 300
+    q = np.c_[rng.uniform(-3, 3, (n, 3)), rng.uniform(0.1, 0.3, n)]
+    dq, ddq = rng.uniform(-2, 2, (n, 4)), rng.uniform(-5, 5, (n, 4))
+    lwa = pin.LOCAL_WORLD_ALIGNED
+
+    def two_calls(k: int) -> np.ndarray:
+        pin.forwardKinematics(model, shared, q[k])
+        return pin.updateFramePlacement(model, shared, frame).homogeneous
+
+    single = {
+        "jacobian": lambda k: pin.computeFrameJacobian(model, shared, q[k], frame, lwa),
+        "rnea": lambda k: pin.rnea(model, shared, q[k], dq[k], ddq[k]),
+        "crba": lambda k: pin.crba(model, shared, q[k]),
+    }
+    calls = {**single, "fk (two calls)": two_calls}
+    serial = {name: [call(k) for k in range(n)] for name, call in calls.items()}
+    wrong = dict.fromkeys(calls, 0)
+
+    def work(seed: int) -> None:
+        order = np.random.default_rng(seed).permutation(n)
+        for _ in range(3):
+            for name, call in calls.items():
+                for k in order:
+                    if not np.array_equal(call(k), serial[name][k]):
+                        wrong[name] += 1
+
+    run_in_threads(work)
+    if CALLS_ARE_ATOMIC:
+        assert {name: wrong[name] for name in single} == dict.fromkeys(single, 0)
+    assert wrong["fk (two calls)"] > 0, wrong  # the harness interleaves between two calls
+
+
+def test_without_atomic_calls_every_method_uses_the_per_thread_data(monkeypatch):
+    """In a free-threaded Python (no GIL) a Robot has no shared Data: the fast paths
+    then compute in the per-thread one, with the same results."""
+    import scara.model
+
+    robot = Robot()
+    monkeypatch.setattr(scara.model, "CALLS_ARE_ATOMIC", False)
+    free = Robot()
+    assert free._atomic is None and robot._atomic is not None
+    q, dq, ddq = np.array([0.3, -0.4, 0.5, 0.2]), np.ones(4), np.arange(4.0)
+    for check in (True, False):
+        np.testing.assert_array_equal(free.jacobian(q, check=check), robot.jacobian(q))
+        np.testing.assert_array_equal(free.mass_matrix(q, check), robot.mass_matrix(q))
+        np.testing.assert_array_equal(
+            free.inverse_dynamics(q, dq, ddq, check), robot.inverse_dynamics(q, dq, ddq)
+        )
