@@ -69,9 +69,8 @@ class Robot(RobotDynamics):
     and CRBA), in a Data that only such calls use, which the GIL serialises (see
     :data:`CALLS_ARE_ATOMIC`); the model is only read, so concurrent calls give the
     results of serial ones. The arrays a method returns are new ones, never views of
-    the Data. What is not safe: changing
-    ``robot.model`` (e.g. its gravity) while another thread computes, and sharing one
-    thread's ``robot.data`` with another.
+    the Data. What is not safe: changing ``robot.model`` (e.g. its gravity) while
+    another thread computes, and sharing one thread's ``robot.data`` with another.
 
     The dynamics methods (RNEA, CRBA, ABA, ...) come from
     :class:`scara._robot_dynamics.RobotDynamics`.
