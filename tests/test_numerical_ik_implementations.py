@@ -99,6 +99,32 @@ def test_implementations_take_bit_identical_steps(geometry, method, limits, weig
     assert seen["fallback"] or method != "newton"  # the safeguards were exercised
 
 
+def test_the_damped_step_solves_its_system_and_both_implementations_agree():
+    """The damped step's elimination without pivoting, against numpy's LAPACK solve of
+    the same normal equations; on singular Jacobians with a tiny damping a pivot comes
+    out not positive and the pivoting solve takes over: both implementations take the
+    same branch and give the same bits."""
+    rng = np.random.default_rng(66)
+    c = _fk_constants(default_geometry())
+    e, J = np.empty(4), np.empty((4, 4))
+    A, g, M, h = np.empty((4, 4)), np.empty(4), np.empty((4, 5)), np.empty(4)
+    taken = {True: 0, False: 0}
+    for k in range(3000):
+        singular = k % 2 == 1
+        theta2 = rng.uniform(-1e-8, 1e-8) if singular else rng.uniform(0.2, 3.0)
+        q = np.array([rng.uniform(-3, 3), theta2, rng.uniform(-3, 3), 0.2])
+        nk.evaluate(q, rng.normal(size=4), c, e, J)
+        lam = 10.0 ** rng.uniform(-40, -12) if singular else 10.0 ** rng.uniform(-8, 0)
+        nk._damped4(J, e, lam, A, g, M, h)
+        np.testing.assert_array_equal(h, py._damped4(tuple(J.tolist()), tuple(e.tolist()), lam))
+        taken[bool(nk._solve_spd4(A, g, np.empty(4)))] += 1
+        if not singular:  # a well-posed system: LAPACK's answer to rounding
+            lapack = -np.linalg.solve(J.T @ J + lam * np.eye(4), J.T @ e)
+            scale = np.linalg.cond(J.T @ J + lam * np.eye(4)) * np.abs(lapack).max()
+            np.testing.assert_allclose(h, lapack, rtol=0, atol=1e-14 * scale)
+    assert taken[True] > 1500 and taken[False] > 0  # both branches were exercised
+
+
 #: Pinocchio's FK and the closed forms agree to ~1e-16 m; a Newton step scales that by
 #: at most 1/sigma_min(J_task) ~ 1 / (a1 a2 |sin theta2|) <= 80 m^-1 along the paths
 #: below (|sin theta2| >= 0.2): the final iterates agree to ~1e-14 [rad, m]; 1e-12

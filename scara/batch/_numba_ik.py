@@ -108,6 +108,39 @@ def _solve4(
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _solve_spd4(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> bool:  # pragma: no cover
+    """X = A^-1 b for a symmetric positive definite 4 x 4 A, from its upper triangle.
+
+    Elimination without pivoting (Cholesky's operations without the square roots),
+    unrolled; False, x untouched, as soon as a pivot is not positive.
+    """
+    a00, a01, a02, a03 = A[0, 0], A[0, 1], A[0, 2], A[0, 3]
+    if not a00 > 0.0:
+        return False
+    f1, f2, f3 = a01 / a00, a02 / a00, a03 / a00
+    b11, b12, b13 = A[1, 1] - f1 * a01, A[1, 2] - f1 * a02, A[1, 3] - f1 * a03
+    b22, b23, b33 = A[2, 2] - f2 * a02, A[2, 3] - f2 * a03, A[3, 3] - f3 * a03
+    h1, h2, h3 = b[1] - f1 * b[0], b[2] - f2 * b[0], b[3] - f3 * b[0]
+    if not b11 > 0.0:
+        return False
+    f2, f3 = b12 / b11, b13 / b11
+    c22, c23, c33 = b22 - f2 * b12, b23 - f2 * b13, b33 - f3 * b13
+    k2, k3 = h2 - f2 * h1, h3 - f3 * h1
+    if not c22 > 0.0:
+        return False
+    f3 = c23 / c22
+    d33, m3 = c33 - f3 * c23, k3 - f3 * k2
+    if not d33 > 0.0:
+        return False
+    x3 = m3 / d33
+    x2 = (k2 - c23 * x3) / c22
+    x1 = ((h1 - b12 * x2) - b13 * x3) / b11
+    x[0] = (((b[0] - a01 * x1) - a02 * x2) - a03 * x3) / a00
+    x[1], x[2], x[3] = x1, x2, x3
+    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _damped4(
     J: np.ndarray,
     e: np.ndarray,
@@ -117,7 +150,12 @@ def _damped4(
     M: np.ndarray,
     h: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """The damped step h = -(J^T J + lam I)^-1 J^T e (4 x 4); A, g, M scratch."""
+    """The damped step h = -(J^T J + lam I)^-1 J^T e (4 x 4); A, g, M scratch.
+
+    J^T J + lam I is positive definite for lam > 0: :func:`_solve_spd4`, and the
+    solve with partial pivoting should a pivot come out not positive (rounding at a
+    singularity with a tiny lam).
+    """
     for i in range(4):
         for j in range(i, 4):
             a = J[0, i] * J[0, j] + J[1, i] * J[1, j] + J[2, i] * J[2, j] + J[3, i] * J[3, j]
@@ -125,7 +163,8 @@ def _damped4(
             A[j, i] = a
         A[i, i] = A[i, i] + lam
         g[i] = J[0, i] * e[0] + J[1, i] * e[1] + J[2, i] * e[2] + J[3, i] * e[3]
-    _solve4(A, g, M, h)
+    if not _solve_spd4(A, g, h):
+        _solve4(A, g, M, h)
     for i in range(4):
         h[i] = -h[i]
 

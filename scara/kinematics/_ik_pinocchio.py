@@ -59,30 +59,30 @@ def wrap(a: float) -> float:
     return min(w, _PI)
 
 
-class PinocchioTarget:
+def pinocchio_target(robot: Robot, pose: Vector) -> Evaluator:
     """Residual and Jacobian of one target by Pinocchio, one configuration at a time.
 
     One ``computeFrameJacobian`` (which also runs the forward kinematics) and one
     ``updateFramePlacement`` a call, in the calling thread's ``Data``. The task rows
     are J_base's x, y, z and omega_z rows; its omega_x, omega_y rows are zero (the
     joint axes are vertical), as are those of the orientation residual of a SCARA
-    pose, so the task system is the whole 6-row one.
+    pose, so the task system is the whole 6-row one. (A closure: its names are
+    cells, not attributes, in the solve's innermost call.)
     """
+    model, data, frame = robot.model, robot.data, robot.tool_frame_id
+    px, py, pz, yaw = pose
+    atan2 = math.atan2
 
-    def __init__(self, robot: Robot, pose: np.ndarray) -> None:
-        self.model, self.data, self.frame = robot.model, robot.data, robot.tool_frame_id
-        self.pose = tuple(float(v) for v in pose)
-
-    def __call__(self, q: Vector) -> tuple[Vector, Rows]:
+    def evaluate(q: Vector) -> tuple[Vector, Rows]:
         """(e4, J_task rows) at q."""
-        model, data, frame = self.model, self.data, self.frame
         J = _frame_jacobian(model, data, _array(q), frame, _LOCAL_WORLD_ALIGNED).tolist()
         (r00, _, _, x), (r10, _, _, y), (_, _, _, z), _ = _frame_placement(
             model, data, frame
         ).homogeneous.tolist()
-        px, py, pz, yaw = self.pose
-        d = math.atan2(r10, r00) - yaw
+        d = atan2(r10, r00) - yaw
         return (x - px, y - py, z - pz, d if -_PI < d <= _PI else wrap(d)), (J[0], J[1], J[2], J[5])
+
+    return evaluate
 
 
 def _solve4(A: Rows, b: Vector) -> Vector:
@@ -133,28 +133,56 @@ def _solve4(A: Rows, b: Vector) -> Vector:
 
 
 def _damped4(J: Rows, e: Vector, lam: float) -> Vector:
-    """The damped step -(J^T J + lam I)^-1 J^T e for a 4 x 4 J (as compiled)."""
+    """The damped step -(J^T J + lam I)^-1 J^T e for a 4 x 4 J (as compiled).
+
+    J^T J + lam I is symmetric positive definite for lam > 0: elimination without
+    pivoting on its upper triangle (Cholesky's operations without the square roots),
+    unrolled. Should a pivot come out not positive (rounding at a singularity with a
+    tiny lam), the general solve with partial pivoting takes over.
+    """
     (p0, p1, p2, p3), (q0, q1, q2, q3), (r0, r1, r2, r3), (s0, s1, s2, s3) = J
+    a00 = (p0 * p0 + q0 * q0 + r0 * r0 + s0 * s0) + lam
     a01 = p0 * p1 + q0 * q1 + r0 * r1 + s0 * s1
     a02 = p0 * p2 + q0 * q2 + r0 * r2 + s0 * s2
     a03 = p0 * p3 + q0 * q3 + r0 * r3 + s0 * s3
+    a11 = (p1 * p1 + q1 * q1 + r1 * r1 + s1 * s1) + lam
     a12 = p1 * p2 + q1 * q2 + r1 * r2 + s1 * s2
     a13 = p1 * p3 + q1 * q3 + r1 * r3 + s1 * s3
+    a22 = (p2 * p2 + q2 * q2 + r2 * r2 + s2 * s2) + lam
     a23 = p2 * p3 + q2 * q3 + r2 * r3 + s2 * s3
-    A = (
-        [(p0 * p0 + q0 * q0 + r0 * r0 + s0 * s0) + lam, a01, a02, a03],
-        [a01, (p1 * p1 + q1 * q1 + r1 * r1 + s1 * s1) + lam, a12, a13],
-        [a02, a12, (p2 * p2 + q2 * q2 + r2 * r2 + s2 * s2) + lam, a23],
-        [a03, a13, a23, (p3 * p3 + q3 * q3 + r3 * r3 + s3 * s3) + lam],
-    )
+    a33 = (p3 * p3 + q3 * q3 + r3 * r3 + s3 * s3) + lam
     e0, e1, e2, e3 = e
-    g = (
-        p0 * e0 + q0 * e1 + r0 * e2 + s0 * e3,
-        p1 * e0 + q1 * e1 + r1 * e2 + s1 * e3,
-        p2 * e0 + q2 * e1 + r2 * e2 + s2 * e3,
-        p3 * e0 + q3 * e1 + r3 * e2 + s3 * e3,
+    g0 = p0 * e0 + q0 * e1 + r0 * e2 + s0 * e3
+    g1 = p1 * e0 + q1 * e1 + r1 * e2 + s1 * e3
+    g2 = p2 * e0 + q2 * e1 + r2 * e2 + s2 * e3
+    g3 = p3 * e0 + q3 * e1 + r3 * e2 + s3 * e3
+    if a00 > 0.0:
+        f1, f2, f3 = a01 / a00, a02 / a00, a03 / a00
+        b11, b12, b13 = a11 - f1 * a01, a12 - f1 * a02, a13 - f1 * a03
+        b22, b23, b33 = a22 - f2 * a02, a23 - f2 * a03, a33 - f3 * a03
+        h1, h2, h3 = g1 - f1 * g0, g2 - f2 * g0, g3 - f3 * g0
+        if b11 > 0.0:
+            f2, f3 = b12 / b11, b13 / b11
+            c22, c23, c33 = b22 - f2 * b12, b23 - f2 * b13, b33 - f3 * b13
+            k2, k3 = h2 - f2 * h1, h3 - f3 * h1
+            if c22 > 0.0:
+                f3 = c23 / c22
+                d33, m3 = c33 - f3 * c23, k3 - f3 * k2
+                if d33 > 0.0:
+                    x3 = m3 / d33
+                    x2 = (k2 - c23 * x3) / c22
+                    x1 = ((h1 - b12 * x2) - b13 * x3) / b11
+                    x0 = (((g0 - a01 * x1) - a02 * x2) - a03 * x3) / a00
+                    return (-x0, -x1, -x2, -x3)
+    x = _solve4(
+        (
+            [a00, a01, a02, a03],
+            [a01, a11, a12, a13],
+            [a02, a12, a22, a23],
+            [a03, a13, a23, a33],
+        ),
+        (g0, g1, g2, g3),
     )
-    x = _solve4(A, g)
     return (-x[0], -x[1], -x[2], -x[3])
 
 
@@ -245,51 +273,69 @@ def iterate(
     """One solve: (q, status, iterations, fallback steps, escapes, history).
 
     The history holds (|e|, |e_position|, |e_yaw|) of each accepted iterate, the start
-    first. (The Setup's fields are read into locals: a NamedTuple field costs an
-    attribute lookup a use.)
+    first. Written for the interpreter: the Setup's fields read into locals once (a
+    NamedTuple field costs an attribute lookup a use), the damped step, its gain ratio,
+    the wrap and the clamp inlined where the common case needs no call; the operations
+    and their order are the compiled loop's.
     """
     (l0, l1, l2, l3), (u0, u1, u2, u3) = s.lower, s.upper
+    k0, k1, k2, k3 = s.bounded
     narrow, clamp, wt, method = s.narrow, s.clamp, s.weight, s.method
     tol_p, tol_y, stall, offset2 = s.tol_position, s.tol_yaw, s.stall, s.theta2_offset
+    cap, singular_tol, max_escapes, accept_above = s.cap, s.singular_tol, s.max_escapes, s.accept
+    mu_min, mu_max = s.mu_min, s.mu_max
+    weighted = wt != 1.0  # x * 1.0 is x: unweighted, the compiled products are no-ops
     sqrt, sin = math.sqrt, math.sin
 
     def project(a0: float, a1: float, a2: float, a3: float) -> Vector:
-        a0, a1, a2 = wrap(a0), wrap(a1), wrap(a2)
+        if not -_PI < a0 <= _PI:
+            a0 = wrap(a0)
+        if not -_PI < a1 <= _PI:
+            a1 = wrap(a1)
+        if not -_PI < a2 <= _PI:
+            a2 = wrap(a2)
         if narrow:
-            a0, a1, a2 = (
-                _shift(a, lo, hi) for a, lo, hi in ((a0, l0, u0), (a1, l1, u1), (a2, l2, u2))
-            )
-        if clamp:
+            a0, a1, a2 = _shift(a0, l0, u0), _shift(a1, l1, u1), _shift(a2, l2, u2)
+        if clamp:  # min(max(a, lower), upper), spelled out
             return (
-                min(max(a0, l0), u0),
-                min(max(a1, l1), u1),
-                min(max(a2, l2), u2),
-                min(max(a3, l3), u3),
+                l0 if a0 < l0 else (u0 if a0 > u0 else a0),
+                l1 if a1 < l1 else (u1 if a1 > u1 else a1),
+                l2 if a2 < l2 else (u2 if a2 > u2 else a2),
+                l3 if a3 < l3 else (u3 if a3 > u3 else a3),
             )
         return (a0, a1, a2, a3)
-
-    def record(e: Vector) -> bool:
-        """Append (|e|, |e_position|, |e_yaw|) to the history; True when converged."""
-        e0, e1, e2, e3 = e
-        position = sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-        history.append((sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3), position, abs(e3)))
-        return position <= tol_p and abs(e3) <= tol_y
 
     history: list[tuple[float, float, float]] = []
     q = project(*q0)
     e4, J4 = evaluate(q)
-    status = CONVERGED if record(e4) else _RUNNING
+    e0, e1, e2, e3 = e4
+    position = sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    history.append((sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3), position, abs(e3)))
+    status = CONVERGED if position <= tol_p and abs(e3) <= tol_y else _RUNNING
     its = falls = escs = 0
     mu = s.mu0
-    while status == _RUNNING and its < s.cap:
-        if wt == 1.0:  # x * 1.0 is x: the same numbers as the compiled loop's products
-            ea, Ja = e4, J4
-        else:
+    while status == _RUNNING and its < cap:
+        if weighted:
             ea = (e4[0] * wt, e4[1] * wt, e4[2] * wt, e4[3] * 1.0)
             Ja = ([v * wt for v in J4[0]], [v * wt for v in J4[1]], [v * wt for v in J4[2]], J4[3])
+        else:
+            ea, Ja = e4, J4
         t2 = q[1] + offset2
-        singular = abs(sin(t2)) < s.singular_tol
-        if method == 0 and not singular:
+        singular = abs(sin(t2)) < singular_tol
+        if method == 2:  # damped least squares, inlined up to a joint held at its limit
+            a0, a1, a2, a3 = ea
+            h = _damped4(Ja, ea, mu * sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3))
+            if clamp:
+                q0_, q1_, q2_, q3_ = q
+                h0, h1, h2, h3 = h
+                if (
+                    (k0 and ((q0_ <= l0 and h0 < 0.0) or (q0_ >= u0 and h0 > 0.0)))
+                    or (k1 and ((q1_ <= l1 and h1 < 0.0) or (q1_ >= u1 and h1 > 0.0)))
+                    or (k2 and ((q2_ <= l2 and h2 < 0.0) or (q2_ >= u2 and h2 > 0.0)))
+                    or (k3 and ((q3_ <= l3 and h3 < 0.0) or (q3_ >= u3 and h3 > 0.0)))
+                ):
+                    h, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # (the same h, then held)
+        elif method == 0 and not singular:
             x = _solve4(Ja, ea)
             h = (-x[0], -x[1], -x[2], -x[3])
         else:
@@ -304,7 +350,7 @@ def iterate(
             and abs(q_new[3] - q[3]) <= stall
         )  # the largest joint step <= stall
         escape = False
-        if singular and escs < s.max_escapes:  # a singular stationary point?
+        if singular and escs < max_escapes:  # a singular stationary point?
             gradient = frobenius = 0.0
             for k in range(4):
                 gk = Ja[0][k] * ea[0] + Ja[1][k] * ea[1] + Ja[2][k] * ea[2] + Ja[3][k] * ea[3]
@@ -320,12 +366,35 @@ def iterate(
         its += 1
         e4n, J4n = evaluate(q_new)
         accept = True
-        if method == 2:
-            accept, mu = _gain(s, ea, Ja, h, e4n, mu, escape)
+        if method == 2:  # the gain ratio rho of the damped step (as compiled)
+            a0, a1, a2, a3 = ea
+            cost = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3
+            h0, h1, h2, h3 = h
+            (j00, j01, j02, j03), (j10, j11, j12, j13) = Ja[0], Ja[1]
+            (j20, j21, j22, j23), (j30, j31, j32, j33) = Ja[2], Ja[3]
+            m0 = a0 + j00 * h0 + j01 * h1 + j02 * h2 + j03 * h3
+            m1 = a1 + j10 * h0 + j11 * h1 + j12 * h2 + j13 * h3
+            m2 = a2 + j20 * h0 + j21 * h1 + j22 * h2 + j23 * h3
+            m3 = a3 + j30 * h0 + j31 * h1 + j32 * h2 + j33 * h3
+            v0, v1, v2, v3 = e4n
+            if weighted:
+                v0, v1, v2 = v0 * wt, v1 * wt, v2 * wt
+            predicted = cost - (m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
+            actual = cost - (v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3)
+            rho = actual / predicted if predicted > 0.0 else -math.inf
+            accept = rho > accept_above or escape
+            if rho > 0.75:
+                mu = mu / 4.0
+            elif rho < 0.25:
+                mu = mu * 4.0
+            mu = mu_min if mu < mu_min else (mu_max if mu > mu_max else mu)
         stalled = stuck and not escape
         if accept and not stalled:
             q, e4, J4 = q_new, e4n, J4n
-            if record(e4):
+            e0, e1, e2, e3 = e4
+            position = sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            history.append((sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3), position, abs(e3)))
+            if position <= tol_p and abs(e3) <= tol_y:
                 status = CONVERGED
         if stalled:
             status = STALLED
@@ -342,27 +411,3 @@ def _shift(a: float, lo: float, hi: float) -> float:
         if lo <= a - _TWO_PI <= hi:
             return a - _TWO_PI
     return a
-
-
-def _gain(
-    s: Setup, ea: Vector, Ja: Rows, h: Vector, e4n: Vector, mu: float, escape: bool
-) -> tuple[bool, float]:
-    """Damped least squares' acceptance (gain ratio rho) and next mu (as compiled)."""
-    wt = s.weight
-    cost = ea[0] * ea[0] + ea[1] * ea[1] + ea[2] * ea[2] + ea[3] * ea[3]
-    model = actual = 0.0
-    for r in range(4):
-        Jr = Ja[r]
-        m = ea[r] + Jr[0] * h[0] + Jr[1] * h[1] + Jr[2] * h[2] + Jr[3] * h[3]
-        model += m * m
-        v = e4n[r] * (wt if r < 3 else 1.0)
-        actual += v * v
-    predicted = cost - model
-    actual = cost - actual
-    rho = actual / predicted if predicted > 0.0 else -math.inf
-    accept = rho > s.accept or escape
-    if rho > 0.75:
-        mu = mu / 4.0
-    elif rho < 0.25:
-        mu = mu * 4.0
-    return accept, min(max(mu, s.mu_min), s.mu_max)

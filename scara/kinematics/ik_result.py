@@ -203,6 +203,90 @@ class CompiledIKResult(NumericalIKResult):
         return self._out[3, O_TARGET : O_TARGET + 4]
 
 
+class PythonIKResult(NumericalIKResult):
+    """A :class:`NumericalIKResult` of the Python-float loop, built lazily.
+
+    The loop's own tuples and lists are kept (``_raw``: q, status code, iterations,
+    fallback steps, escapes, history, q0, pose, options) and the fields made from them
+    on first use, as :class:`CompiledIKResult` does from the kernel's array: numpy
+    arrays cost about a microsecond each to build, most callers read two fields.
+    """
+
+    _raw: tuple[Any, ...]  # (not a field: set by _of, in the instance's __dict__)
+
+    @classmethod
+    def _of(cls, *values: Any) -> NumericalIKResult:
+        """An instance from the loop's output, then q0, pose, options and geometry."""
+        result = object.__new__(cls)
+        d = result.__dict__
+        d["success"], d["geometry"], d["_raw"] = values[1] == 0, values[9], values
+        return result
+
+    @cached_property
+    def q(self) -> NDArray[np.float64]:
+        """(4,) final joint values [rad, m]."""
+        return np.array(self._raw[0])
+
+    @cached_property
+    def status(self) -> str:
+        """'converged', 'max_iterations' or 'stalled'."""
+        return STATUS[self._raw[1]]
+
+    @cached_property
+    def method(self) -> str:
+        """'newton', 'pinv' or 'dls'."""
+        return METHODS[self._raw[8].method]
+
+    @cached_property
+    def iterations(self) -> int:
+        """Steps tried."""
+        return int(self._raw[2])
+
+    @cached_property
+    def _history(self) -> NDArray[np.float64]:
+        return np.array(self._raw[5]).T
+
+    @cached_property
+    def residuals(self) -> NDArray[np.float64]:
+        """(k + 1,) |e| after each accepted step, the start first [SI]."""
+        return self._history[0]
+
+    @cached_property
+    def position_errors(self) -> NDArray[np.float64]:
+        """(k + 1,) |p - p_target| along the same iterates [m]."""
+        return self._history[1]
+
+    @cached_property
+    def yaw_errors(self) -> NDArray[np.float64]:
+        """(k + 1,) |wrap(yaw - yaw_target)| [rad]."""
+        return self._history[2]
+
+    @cached_property
+    def fallback_steps(self) -> int:
+        """Newton steps replaced by the damped fallback."""
+        return int(self._raw[3])
+
+    @cached_property
+    def escapes(self) -> int:
+        """Escapes from a singular stationary point."""
+        return int(self._raw[4])
+
+    @cached_property
+    def violations(self) -> tuple[str, ...]:
+        """Joints outside their limits (only possible with limits='ignore')."""
+        return () if self._raw[8].clamp else violations(self.q, self.geometry)
+
+    @cached_property
+    def q0(self) -> NDArray[np.float64]:
+        """(4,) the initial guess as given [rad, m] (a copy)."""
+        return np.array(self._raw[6])
+
+    @cached_property
+    def pose(self) -> NDArray[np.float64]:
+        """(4,) the target (x, y, z [m], yaw [rad]) (a copy)."""
+        return np.array(self._raw[7])
+
+
 def violations(q: NDArray[np.float64], g: ScaraGeometry | None) -> tuple[str, ...]:
     """The names of the joints of q (4,) [rad, m] outside the limits of g."""
     g = g or default_geometry()

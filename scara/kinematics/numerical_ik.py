@@ -115,6 +115,7 @@ from scara.kinematics.ik_result import (  # noqa: F401 - importable from here to
     CompiledIKResult,
     NumericalIKBatch,
     NumericalIKResult,
+    PythonIKResult,
     analytic_branch,
     convergence_order,
     violations,
@@ -131,8 +132,10 @@ Backend = Literal["auto", "numba", "pinocchio"]
 
 def _backend(backend: object) -> str:
     """The implementation, ``"numba"`` or ``"pinocchio"``, for a requested backend."""
-    if backend == "numba" and _numba():  # the common request, without the checks below
+    if backend == "numba" and _numba():  # the common requests, without the checks below
         return "numba"
+    if backend == "pinocchio":
+        return "pinocchio"
     from scara.batch import BackendError, numba_available
 
     if backend not in BACKENDS:
@@ -240,33 +243,24 @@ def _solve_compiled(
     return result
 
 
+_pinocchio: Any = None  # scara.kinematics._ik_pinocchio, imported on first use (Pinocchio)
+
+
 def _solve_pinocchio(
     pose: NDArray[np.float64], start: NDArray[np.float64], robot: Robot, o: Options
 ) -> NumericalIKResult:
-    g = robot.geometry
-    from scara.kinematics._ik_pinocchio import PinocchioTarget, iterate  # imports pinocchio
+    global _pinocchio
+    if _pinocchio is None:
+        from scara.kinematics import _ik_pinocchio
 
-    evaluate = PinocchioTarget(robot, pose)
-    q_t, status, iterations, fallbacks, escapes, steps = iterate(
-        evaluate, tuple(start.tolist()), python_setup(g, o)
+        _pinocchio = _ik_pinocchio
+    g = robot.geometry
+    start_t, pose_t = tuple(start.tolist()), tuple(pose.tolist())  # (also the result's copies)
+    q, status, iterations, fallbacks, escapes, history = _pinocchio.iterate(
+        _pinocchio.pinocchio_target(robot, pose_t), start_t, python_setup(g, o)
     )
-    history = np.array(steps).T
-    q = np.array(q_t)
-    return NumericalIKResult._of(
-        q,
-        status == 0,
-        STATUS[status],
-        METHODS[o.method],
-        iterations,
-        history[0],
-        history[1],
-        history[2],
-        fallbacks,
-        escapes,
-        () if o.clamp else violations(q, g),
-        start.copy(),
-        pose.copy(),  # (the caller's array may change after the solve)
-        g,
+    return PythonIKResult._of(
+        q, status, iterations, fallbacks, escapes, history, start_t, pose_t, o, g
     )
 
 
