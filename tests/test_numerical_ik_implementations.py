@@ -116,7 +116,9 @@ def test_the_damped_step_solves_its_system_and_both_implementations_agree():
         nk.evaluate(q, rng.normal(size=4), c, e, J)
         lam = 10.0 ** rng.uniform(-40, -12) if singular else 10.0 ** rng.uniform(-8, 0)
         nk._damped4(J, e, lam, A, g, M, h)
-        np.testing.assert_array_equal(h, py._damped4(tuple(J.tolist()), tuple(e.tolist()), lam))
+        h_py, g_py = py._damped4(tuple(J.tolist()), tuple(e.tolist()), lam)
+        np.testing.assert_array_equal(h, h_py)
+        np.testing.assert_array_equal(g, g_py)  # g = J^T e, which the gain ratio uses
         taken[bool(nk._solve_spd4(A, g, np.empty(4)))] += 1
         if not singular:  # a well-posed system: LAPACK's answer to rounding
             lapack = -np.linalg.solve(J.T @ J + lam * np.eye(4), J.T @ e)
@@ -239,7 +241,7 @@ def test_both_linear_solves_equal_numpys(matrices):
         np.testing.assert_array_equal(x_nb, x_py)
         lam = 0.3
         damped = -np.linalg.solve(Ak.T @ Ak + lam * np.eye(4), Ak.T @ bk)
-        h_py = py._damped4(tuple(list(r) for r in Ak), tuple(bk), lam)
+        h_py, _ = py._damped4(tuple(list(r) for r in Ak), tuple(bk), lam)
         h_nb = np.empty(4)
         nk._damped4(Ak, bk, lam, work[12, :, :4], work[7, 0], work[14], h_nb)
         np.testing.assert_allclose(h_py, damped, rtol=1e-10, atol=1e-12)

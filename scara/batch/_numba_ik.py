@@ -411,14 +411,13 @@ def _solve(
         accept = True
         if method == 2:  # the gain ratio rho of the damped step
             cost = ea[0] * ea[0] + ea[1] * ea[1] + ea[2] * ea[2] + ea[3] * ea[3]
-            model = 0.0
+            lam = mu * _norm4(ea)  # (the step's, recomputed; g is the step's Ja^T ea)
+            predicted = 0.0  # cost - |ea + Ja h|^2, which (Ja^T Ja + lam I) h = -g makes this
             actual = 0.0
             for r in range(4):
-                m = ea[r] + Ja[r, 0] * h[0] + Ja[r, 1] * h[1] + Ja[r, 2] * h[2] + Ja[r, 3] * h[3]
-                model += m * m
+                predicted += h[r] * (lam * h[r] - g[r])
                 wr = weight if r < 3 else 1.0
                 actual += (e4n[r] * wr) * (e4n[r] * wr)
-            predicted = cost - model
             actual = cost - actual
             rho = actual / predicted if predicted > 0.0 else -math.inf
             accept = rho > setup[S_ACCEPT] or escape

@@ -132,8 +132,8 @@ def _solve4(A: Rows, b: Vector) -> Vector:
     return (x0, x1, x2, x3)
 
 
-def _damped4(J: Rows, e: Vector, lam: float) -> Vector:
-    """The damped step -(J^T J + lam I)^-1 J^T e for a 4 x 4 J (as compiled).
+def _damped4(J: Rows, e: Vector, lam: float) -> tuple[Vector, Vector]:
+    """(h, g): the damped step h = -(J^T J + lam I)^-1 g, g = J^T e, 4 x 4 J (as compiled).
 
     J^T J + lam I is symmetric positive definite for lam > 0: elimination without
     pivoting on its upper triangle (Cholesky's operations without the square roots),
@@ -173,7 +173,7 @@ def _damped4(J: Rows, e: Vector, lam: float) -> Vector:
                     x2 = (k2 - c23 * x3) / c22
                     x1 = ((h1 - b12 * x2) - b13 * x3) / b11
                     x0 = (((g0 - a01 * x1) - a02 * x2) - a03 * x3) / a00
-                    return (-x0, -x1, -x2, -x3)
+                    return (-x0, -x1, -x2, -x3), (g0, g1, g2, g3)
     x = _solve4(
         (
             [a00, a01, a02, a03],
@@ -183,7 +183,7 @@ def _damped4(J: Rows, e: Vector, lam: float) -> Vector:
         ),
         (g0, g1, g2, g3),
     )
-    return (-x[0], -x[1], -x[2], -x[3])
+    return (-x[0], -x[1], -x[2], -x[3]), (g0, g1, g2, g3)
 
 
 def _pinv_step(J: Rows, e: Vector, rcond: float) -> Vector:
@@ -241,17 +241,20 @@ def _column2(J: Rows, k: int) -> float:
 
 def _step(
     s: Setup, singular: bool, mu: float, q: Vector, ea: Vector, Ja: Rows
-) -> tuple[Vector, Rows, int]:
-    """One step h from the weighted ea, Ja; returns (h, the Jacobian used, fallbacks)."""
+) -> tuple[Vector, Vector | None, Rows, int]:
+    """One step from the weighted ea, Ja: (h, g, the Jacobian used, fallbacks).
+
+    g = Ja^T ea for a damped least-squares step (its gain ratio needs it), else None.
+    """
     if s.method == 0:
         if singular:
-            return _damped4(Ja, ea, s.fallback_damping), Ja, 1
+            return _damped4(Ja, ea, s.fallback_damping)[0], None, Ja, 1
         x = _solve4(Ja, ea)  # (iterate takes this regular Newton step itself)
-        return (-x[0], -x[1], -x[2], -x[3]), Ja, 0
+        return (-x[0], -x[1], -x[2], -x[3]), None, Ja, 0
     if s.method == 1:
-        return _pinv_step(Ja, ea, s.rcond), Ja, 0
+        return _pinv_step(Ja, ea, s.rcond), None, Ja, 0
     lam = mu * _norm4(ea)
-    h = _damped4(Ja, ea, lam)
+    h, g = _damped4(Ja, ea, lam)
     if s.clamp:  # bounded least squares: drop a joint held at its limit
         free = [
             0.0
@@ -262,9 +265,9 @@ def _step(
         ]
         if 0.0 in free:
             Ja = tuple([row[k] * free[k] for k in range(4)] for row in Ja)  # type: ignore[assignment]
-            h = _damped4(Ja, ea, lam)
+            h, g = _damped4(Ja, ea, lam)
             h = (h[0] * free[0], h[1] * free[1], h[2] * free[2], h[3] * free[3])
-    return h, Ja, 0
+    return h, g, Ja, 0
 
 
 def iterate(
@@ -273,17 +276,35 @@ def iterate(
     """One solve: (q, status, iterations, fallback steps, escapes, history).
 
     The history holds (|e|, |e_position|, |e_yaw|) of each accepted iterate, the start
-    first. Written for the interpreter: the Setup's fields read into locals once (a
+    first. Written for the interpreter: the Setup unpacked into locals at once (a
     NamedTuple field costs an attribute lookup a use), the damped step, its gain ratio,
     the wrap and the clamp inlined where the common case needs no call; the operations
     and their order are the compiled loop's.
     """
-    (l0, l1, l2, l3), (u0, u1, u2, u3) = s.lower, s.upper
-    k0, k1, k2, k3 = s.bounded
-    narrow, clamp, wt, method = s.narrow, s.clamp, s.weight, s.method
-    tol_p, tol_y, stall, offset2 = s.tol_position, s.tol_yaw, s.stall, s.theta2_offset
-    cap, singular_tol, max_escapes, accept_above = s.cap, s.singular_tol, s.max_escapes, s.accept
-    mu_min, mu_max = s.mu_min, s.mu_max
+    (
+        offset2,
+        (l0, l1, l2, l3),
+        (u0, u1, u2, u3),
+        (k0, k1, k2, k3),
+        tol_p,
+        tol_y,
+        cap,
+        clamp,
+        wt,
+        narrow,
+        method,
+        singular_tol,
+        _,  # fallback_damping (in _step)
+        mu,  # mu0
+        mu_min,
+        mu_max,
+        accept_above,
+        stall,
+        stationary_rtol,
+        escape_move,
+        max_escapes,
+        _,  # rcond (in _step)
+    ) = s
     weighted = wt != 1.0  # x * 1.0 is x: unweighted, the compiled products are no-ops
     sqrt, sin = math.sqrt, math.sin
 
@@ -313,7 +334,6 @@ def iterate(
     history.append((sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3), position, abs(e3)))
     status = CONVERGED if position <= tol_p and abs(e3) <= tol_y else _RUNNING
     its = falls = escs = 0
-    mu = s.mu0
     while status == _RUNNING and its < cap:
         if weighted:
             ea = (e4[0] * wt, e4[1] * wt, e4[2] * wt, e4[3] * 1.0)
@@ -324,7 +344,8 @@ def iterate(
         singular = abs(sin(t2)) < singular_tol
         if method == 2:  # damped least squares, inlined up to a joint held at its limit
             a0, a1, a2, a3 = ea
-            h = _damped4(Ja, ea, mu * sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3))
+            lam = mu * sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3)
+            h, g = _damped4(Ja, ea, lam)
             if clamp:
                 q0_, q1_, q2_, q3_ = q
                 h0, h1, h2, h3 = h
@@ -334,12 +355,12 @@ def iterate(
                     or (k2 and ((q2_ <= l2 and h2 < 0.0) or (q2_ >= u2 and h2 > 0.0)))
                     or (k3 and ((q3_ <= l3 and h3 < 0.0) or (q3_ >= u3 and h3 > 0.0)))
                 ):
-                    h, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # (the same h, then held)
+                    h, g, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # (the same h, then held)
         elif method == 0 and not singular:
             x = _solve4(Ja, ea)
             h = (-x[0], -x[1], -x[2], -x[3])
         else:
-            h, Ja, fell = _step(s, singular, mu, q, ea, Ja)
+            h, _, Ja, fell = _step(s, singular, mu, q, ea, Ja)
             falls += fell
         q_new = project(q[0] + h[0], q[1] + h[1], q[2] + h[2], q[3] + h[3])
         d0, d1, d2 = q_new[0] - q[0], q_new[1] - q[1], q_new[2] - q[2]
@@ -357,9 +378,9 @@ def iterate(
                 gradient += gk * gk
                 frobenius += _column2(Ja, k)
             scale = sqrt(frobenius) * _norm4(ea)
-            escape = stuck or sqrt(gradient) <= s.stationary_rtol * scale
+            escape = stuck or sqrt(gradient) <= stationary_rtol * scale
         if escape:  # theta2 towards +pi/2, theta3 back by as much: the yaw stays
-            move = s.escape if math.cos(t2) >= 0.0 else -s.escape
+            move = escape_move if math.cos(t2) >= 0.0 else -escape_move
             q_new = project(q[0], q[1] + move, q[2] - move, q[3])
             stuck = False
             escs += 1
@@ -370,16 +391,16 @@ def iterate(
             a0, a1, a2, a3 = ea
             cost = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3
             h0, h1, h2, h3 = h
-            (j00, j01, j02, j03), (j10, j11, j12, j13) = Ja[0], Ja[1]
-            (j20, j21, j22, j23), (j30, j31, j32, j33) = Ja[2], Ja[3]
-            m0 = a0 + j00 * h0 + j01 * h1 + j02 * h2 + j03 * h3
-            m1 = a1 + j10 * h0 + j11 * h1 + j12 * h2 + j13 * h3
-            m2 = a2 + j20 * h0 + j21 * h1 + j22 * h2 + j23 * h3
-            m3 = a3 + j30 * h0 + j31 * h1 + j32 * h2 + j33 * h3
+            g0, g1, g2, g3 = g
+            predicted = (  # cost - |ea + Ja h|^2, which (Ja^T Ja + lam I) h = -g makes this
+                h0 * (lam * h0 - g0)
+                + h1 * (lam * h1 - g1)
+                + h2 * (lam * h2 - g2)
+                + h3 * (lam * h3 - g3)
+            )
             v0, v1, v2, v3 = e4n
             if weighted:
                 v0, v1, v2 = v0 * wt, v1 * wt, v2 * wt
-            predicted = cost - (m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
             actual = cost - (v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3)
             rho = actual / predicted if predicted > 0.0 else -math.inf
             accept = rho > accept_above or escape
