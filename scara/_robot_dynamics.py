@@ -31,6 +31,7 @@ class RobotDynamics:
     model: pin.Model
     _local: Any
     _atomic: pin.Data | None
+    _single: tuple[pin.Model, pin.Data | None, int]
 
     @property
     def nq(self) -> int:
@@ -70,15 +71,16 @@ class RobotDynamics:
         the general path then names the input.
         """
         try:  # the fast path: float64 (nq,) arrays, and a finite result (see above)
+            model, data, _ = self._single
             if not check:
-                return _rnea(self.model, self._atomic or self._local.data, q, dq, ddq)
+                return _rnea(model, data or self._local.data, q, dq, ddq)
             if (
                 q.dtype is _F64  # type: ignore[union-attr]
                 and dq.dtype is _F64  # type: ignore[union-attr]
                 and ddq.dtype is _F64  # type: ignore[union-attr]
                 and q.ndim == dq.ndim == ddq.ndim == 1  # type: ignore[union-attr]
             ):  # (Pinocchio checks the size, and would take (nq, 1) arrays)
-                tau = _rnea(self.model, self._atomic or self._local.data, q, dq, ddq)
+                tau = _rnea(model, data or self._local.data, q, dq, ddq)
                 a, b, c, d = tau.tolist()
                 s = a + b + c + d  # NaN if any value is NaN or infinite
                 if s - s == 0.0:
@@ -117,11 +119,12 @@ class RobotDynamics:
             if check:
                 a, b, c, d = q.tolist()  # type: ignore[union-attr]
                 s = a + b + c + d
-                fast = q.dtype is _F64 and s - s == 0.0  # type: ignore[union-attr]
+                if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
+                    model, data, _ = self._single
+                    return _crba(model, data or self._local.data, q)
             else:
-                fast = True
-            if fast:
-                return _crba(self.model, self._atomic or self._local.data, q)
+                model, data, _ = self._single
+                return _crba(model, data or self._local.data, q)
         except (AttributeError, TypeError, ValueError):
             pass
         return self._each(

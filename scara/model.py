@@ -131,6 +131,8 @@ class Robot(RobotDynamics):
         self._local = _ThreadData(self.model)
         #: The Data of single Pinocchio calls (None: they use the per-thread one).
         self._atomic: pin.Data | None = self.model.createData() if CALLS_ARE_ATOMIC else None
+        #: (model, that Data, tool frame id): one attribute lookup on the fast paths.
+        self._single = (self.model, self._atomic, self.tool_frame_id)
 
     @cached_property
     def geometry(self) -> ScaraGeometry:
@@ -189,17 +191,19 @@ class Robot(RobotDynamics):
             if check:
                 a, b, c, d = q.tolist()  # type: ignore[union-attr]
                 s = a + b + c + d  # NaN if any value is NaN or infinite (inf - inf, too)
-                fast = q.dtype is _F64 and s - s == 0.0  # type: ignore[union-attr]
+                if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
+                    model, _, frame_id = self._single
+                    data = self._local.data  # (two calls: the per-thread Data)
+                    _forward_kinematics(model, data, q)
+                    return _update_frame_placement(model, data, frame_id).homogeneous
             else:
-                fast = True
-            if fast:
-                data = self._local.data  # (two calls: the per-thread Data)
-                _forward_kinematics(self.model, data, q)
+                model, _, frame_id = self._single
+                data = self._local.data
+                _forward_kinematics(model, data, q)
+                return _update_frame_placement(model, data, frame_id).homogeneous
         except (AttributeError, TypeError, ValueError):  # not an array, or not (4,)
-            fast = False
-        if not fast:
-            return self.frame_pose(q, self.params.tool_frame)
-        return _update_frame_placement(self.model, data, self.tool_frame_id).homogeneous
+            pass
+        return self.frame_pose(q, self.params.tool_frame)
 
     def frame_pose(self, q: ArrayLike, frame: str) -> NDArray[np.float64]:
         """Pose of a named frame (a link or the tool) in the base frame.
@@ -291,16 +295,15 @@ class Robot(RobotDynamics):
                 if check:
                     a, b, c, d = q.tolist()  # type: ignore[union-attr]
                     s = a + b + c + d
-                    fast = q.dtype is _F64 and s - s == 0.0  # type: ignore[union-attr]
+                    if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
+                        model, data, frame_id = self._single
+                        return _compute_frame_jacobian(
+                            model, data or self._local.data, q, frame_id, _LOCAL_WORLD_ALIGNED
+                        )
                 else:
-                    fast = True
-                if fast:
+                    model, data, frame_id = self._single
                     return _compute_frame_jacobian(
-                        self.model,
-                        self._atomic or self._local.data,
-                        q,
-                        self.tool_frame_id,
-                        _LOCAL_WORLD_ALIGNED,
+                        model, data or self._local.data, q, frame_id, _LOCAL_WORLD_ALIGNED
                     )
             except (AttributeError, TypeError, ValueError):
                 pass

@@ -17,7 +17,8 @@ and the machine's memory-write bound, in one process and one run.
    or missed with the measured ratio.
 
 Every time is a median over ``--repeats`` runs; variants compared with each other are
-measured in turn within every repeat, so they see the same moments of a noisy machine.
+measured in turn within every repeat, so they see the same moments of a noisy machine,
+and a ratio of two is the median of their ratios within the same repeat.
 
 Usage: python scripts/bench.py [--quick] [--json FILE] [--markdown FILE] [--repeats K]
 (``--markdown docs/performance.md`` regenerates the documentation page from this run.)
@@ -63,8 +64,13 @@ SAME_TOLERANCE = math.sqrt(2 * IK_LM_TOL)  # [m] and [rad]
 KERNELS = ("FK", "J_base", "IK (both branches)", "inverse dynamics")
 
 
-def in_turn(fns: dict[str, Callable[[], Any]], repeats: int, number: int = 1) -> dict[str, float]:
-    """Median time per call [s] of each function, measured in turn within every repeat."""
+def in_turn_samples(
+    fns: dict[str, Callable[[], Any]], repeats: int, number: int = 1
+) -> dict[str, list[float]]:
+    """Time per call [s] of each function in every repeat, taken in turn in each.
+
+    (So that a moment of load on the machine falls on all of them.)
+    """
     for fn in fns.values():
         fn()  # warm up (compilation, caches)
     times: dict[str, list[float]] = {k: [] for k in fns}
@@ -74,7 +80,21 @@ def in_turn(fns: dict[str, Callable[[], Any]], repeats: int, number: int = 1) ->
             for _ in range(number):
                 fn()
             times[k].append((time.perf_counter() - start) / number)
-    return {k: statistics.median(t) for k, t in times.items()}
+    return times
+
+
+def in_turn(fns: dict[str, Callable[[], Any]], repeats: int, number: int = 1) -> dict[str, float]:
+    """Median time per call [s] of each function, measured in turn within every repeat."""
+    return {k: statistics.median(t) for k, t in in_turn_samples(fns, repeats, number).items()}
+
+
+def paired(samples: dict[str, list[float]], a: str, b: str) -> float:
+    """Median over the repeats of a's time over b's in the same repeat.
+
+    The two ran back to back, so a slow moment of the machine slows both: the ratio
+    moves less than the ratio of the two medians, taken from different moments.
+    """
+    return statistics.median(x / y for x, y in zip(samples[a], samples[b], strict=True))
 
 
 def machine() -> dict[str, Any]:
@@ -144,15 +164,18 @@ def single_calls(robot: Robot, repeats: int, number: int) -> dict[str, Any]:
     rows = []
     for name, (raw, checked, unchecked) in cases.items():
         np.testing.assert_allclose(checked(), raw(), rtol=0, atol=1e-15)  # the same numbers
-        t = in_turn({"raw": raw, "checked": checked, "unchecked": unchecked}, repeats, number)
+        variants = {"raw": raw, "checked": checked, "unchecked": unchecked}
+        s = in_turn_samples(variants, repeats, number)
+        t = {k: statistics.median(v) for k, v in s.items()}
         rows.append(
             {
                 "call": name,
                 "raw_us": t["raw"] * 1e6,
                 "checked_us": t["checked"] * 1e6,
                 "unchecked_us": t["unchecked"] * 1e6,
-                "checked_ratio": t["checked"] / t["raw"],
-                "unchecked_ratio": t["unchecked"] / t["raw"],
+                "checked_ratio": paired(s, "checked", "raw"),
+                "unchecked_ratio": paired(s, "unchecked", "raw"),
+                "samples_us": {k: [x * 1e6 for x in v] for k, v in s.items()},
             }
         )
     # What thread safety costs a call: the per-thread Data (a threading.local attribute)
@@ -252,7 +275,8 @@ def batches(
             fns = calls(kernel, q, dq, ddq, poses)
             fns["write bound"] = lambda fills=fills: [a.fill(1) for a in fills]
             loop = pinocchio_loop(robot, kernel, q, dq, ddq) if n <= loop_max else None
-            t = in_turn(fns, reps)
+            s = in_turn_samples(fns, reps)
+            t = {k: statistics.median(v) for k, v in s.items()}
             if loop is not None:
                 t["pinocchio loop"] = in_turn({"loop": loop}, max(1, reps // 3))["loop"]
             row: dict[str, Any] = {
@@ -262,7 +286,8 @@ def batches(
                 **{f"{k.replace(' ', '_')}_ns": v / n * 1e9 for k, v in t.items()},
             }
             for b in backends():
-                row[f"{b}_bound_ratio"] = row[f"{b}_ns"] / row["write_bound_ns"]
+                row[f"{b}_bound_ratio"] = paired(s, b, "write bound")
+            row["samples_ns"] = {k: [x / n * 1e9 for x in v] for k, v in s.items()}
             row["bandwidth_gbs"] = row["out_bytes"] / row["write_bound_ns"]
             rows.append(row)
     return rows
@@ -278,9 +303,9 @@ def scaling(sizes: tuple[int, int], rounds: int, repeats: int, rng: np.random.Ge
     for _ in range(rounds):
         for kernel in KERNELS:
             fns = {str(n): calls(kernel, *data[n], poses[n])["numba"] for n in sizes}
-            t = in_turn(fns, repeats)
-            per_row = [t[str(n)] / n for n in sizes]
-            changes[kernel].append(per_row[1] / per_row[0] - 1.0)
+            s = in_turn_samples(fns, repeats)
+            a, b = (str(n) for n in sizes)
+            changes[kernel].append(paired(s, b, a) * sizes[0] / sizes[1] - 1.0)  # per row
     return {
         k: {"change": statistics.median(v), "low": min(v), "high": max(v), "rounds": rounds}
         for k, v in changes.items()
@@ -341,7 +366,7 @@ def against_rtb(
     out: dict[str, Any] = {"agreement": {"fk": fk_error, "jacob0": jac_error, "rne": tau_error}}
     T, J, tau_out = np.empty((n_batch, 4, 4)), np.empty((n_batch, 6, 4)), np.empty((n_batch, 4))
     n_jac = min(n_batch, 20_000)
-    t = in_turn(
+    s = in_turn_samples(
         {
             "eval": lambda: ets.eval(q),
             "fk": lambda: batch.fk(q, out=T),
@@ -352,9 +377,17 @@ def against_rtb(
         },
         max(3, repeats // 2),
     )
-    out["fk"] = {"rtb_ns": t["eval"] / n_batch * 1e9, "scara_ns": t["fk"] / n_batch * 1e9}
-    out["jacob0"] = {"rtb_ns": t["jacob0"] / n_jac * 1e9, "scara_ns": t["J_base"] / n_batch * 1e9}
-    out["rne"] = {"rtb_ns": t["rne"] / n_batch * 1e9, "scara_ns": t["tau"] / n_batch * 1e9}
+    t = {k: statistics.median(v) for k, v in s.items()}
+    for key, rtb_name, scara_name, n_rtb in (
+        ("fk", "eval", "fk", n_batch),
+        ("jacob0", "jacob0", "J_base", n_jac),
+        ("rne", "rne", "tau", n_batch),
+    ):
+        out[key] = {
+            "rtb_ns": t[rtb_name] / n_rtb * 1e9,
+            "scara_ns": t[scara_name] / n_batch * 1e9,
+            "speedup": paired(s, rtb_name, scara_name) * n_batch / n_rtb,  # per row
+        }
     out["ik"] = ik_side_by_side(robot, ets, repeats, n_ik, n_batch, rng)
     return out
 
@@ -386,8 +419,13 @@ def ik_side_by_side(
     for m, b in variants:
         fns[f"{m} {b}"] = scara_solves(m, b)
     success = {k: float(np.mean([r.success for r in fn()])) for k, fn in fns.items()}
-    t = in_turn(fns, max(3, repeats // 2))
-    single = {k: {"us": t[k] / n_ik * 1e6, "success": success[k]} for k in fns if k != "ik_LM"}
+    s = in_turn_samples(fns, max(3, repeats // 2))
+    t = {k: statistics.median(v) for k, v in s.items()}
+    single = {
+        k: {"us": t[k] / n_ik * 1e6, "success": success[k], "speedup": paired(s, "ik_LM", k)}
+        for k in fns
+        if k != "ik_LM"
+    }
     many, _, q0_many = ik_targets(rng, max(n_ik, min(n_batch, 10_000)))
     batched = {}
     for method in ("newton", "dls"):
@@ -465,9 +503,9 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             ("batch FK vs rtb ets().eval", "fk"),
             ("batch J_base vs rtb jacob0", "jacob0"),
         ):
-            ratio = rtb[key]["rtb_ns"] / rtb[key]["scara_ns"]
+            ratio = rtb[key]["speedup"]
             add(name, ratio, ">= 10x faster", ratio >= 10)
-        ratio = rtb["rne"]["rtb_ns"] / rtb["rne"]["scara_ns"]
+        ratio = rtb["rne"]["speedup"]
         add("batch inverse dynamics vs rtb batch rne", ratio, ">= 10x faster", ratio >= 10)
         ik = rtb["ik"]
         lm_success = ik["ik_LM_success"]
@@ -479,8 +517,8 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             if not fair:
                 continue
             equal = {k: v for k, v in fair.items() if v["success"] >= lm_success}
-            best = min(equal or fair, key=lambda k: (equal or fair)[k]["us"])
-            speedup = ik["ik_LM_us"] / fair[best]["us"]
+            best = max(equal or fair, key=lambda k: (equal or fair)[k]["speedup"])
+            speedup = fair[best]["speedup"]
             note = (
                 f"{best.split()[0]}, success {fair[best]['success']:.1%} vs ik_LM {lm_success:.1%}"
             )

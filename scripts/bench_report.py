@@ -141,7 +141,7 @@ def rtb_tables(results: dict[str, Any]) -> str:
             n,
             fmt(rtb[k]["rtb_ns"]),
             fmt(rtb[k]["scara_ns"]),
-            f"{rtb[k]['rtb_ns'] / rtb[k]['scara_ns']:.1f}",
+            f"{rtb[k]['speedup']:.1f}",
         ]
         for n, k in rows
     ]
@@ -159,7 +159,7 @@ def rtb_tables(results: dict[str, Any]) -> str:
                 f"IK: one target, scara {name}, us/solve",
                 fmt(ik["ik_LM_us"]),
                 fmt(v["us"]),
-                f"{ik['ik_LM_us'] / v['us']:.2f}",
+                f"{v['speedup']:.2f}",
             ]
         )
     for name, v in ik["batched"].items():
@@ -233,7 +233,10 @@ much one run moves).
 
 - Every time is a median over repeated runs; variants compared with each other (scara
   against raw Pinocchio, against roboticstoolbox-python, a kernel against its write
-  bound) are measured in turn within every repeat, so they share the machine's moments.
+  bound) are measured in turn within every repeat, so they share the machine's moments;
+  a ratio between two of them is the median over the repeats of their two times in
+  the same repeat (on this shared machine the speed of both moves by up to 2x within
+  a minute, the ratio of the same repeat by a few percent).
 - **The write bound** of a batch kernel is the time to fill arrays of the size and
   type of its output (`ndarray.fill`), measured in the same run next to the kernel:
   bytes of output per row over the write bandwidth the machine gives at that size. A

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import re
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -69,8 +70,12 @@ def test_bench_prints_every_table(bench):
     }
     for row in results["batch"]:
         assert row["numba_ns"] > 0 and row["numpy_ns"] > 0 and row["write_bound_ns"] > 0
-        # the ratio printed is the one its definition gives
-        assert row["numba_bound_ratio"] == pytest.approx(row["numba_ns"] / row["write_bound_ns"])
+        # the ratio printed is the one its definition gives: the median over the repeats
+        # of the kernel's time over the bound's measured right after it
+        samples = row["samples_ns"]
+        per_repeat = [a / b for a, b in zip(samples["numba"], samples["write bound"], strict=True)]
+        assert row["numba_bound_ratio"] == pytest.approx(statistics.median(per_repeat))
+        assert row["numba_ns"] == pytest.approx(statistics.median(samples["numba"]))
     assert set(results["scaling"]) == set(KERNELS)
 
 

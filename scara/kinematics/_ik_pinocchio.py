@@ -355,7 +355,8 @@ def iterate(
                     or (k2 and ((q2_ <= l2 and h2 < 0.0) or (q2_ >= u2 and h2 > 0.0)))
                     or (k3 and ((q3_ <= l3 and h3 < 0.0) or (q3_ >= u3 and h3 > 0.0)))
                 ):
-                    h, g, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # (the same h, then held)
+                    # (the same h and g, then the held joint dropped; a damped step: g is set)
+                    h, g, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # type: ignore[assignment]
         elif method == 0 and not singular:
             x = _solve4(Ja, ea)
             h = (-x[0], -x[1], -x[2], -x[3])
