@@ -36,7 +36,6 @@ _TWO_PI = 2.0 * math.pi
 _THREE_PI = 3.0 * math.pi
 _array = np.array
 _frame_jacobian = pin.computeFrameJacobian
-_frame_placement = pin.updateFramePlacement
 _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 #: The Jacobi SVD's orthogonality threshold and sweep cap (as compiled).
 _JACOBI_EPS = 1e-15
@@ -62,23 +61,24 @@ def wrap(a: float) -> float:
 def pinocchio_target(robot: Robot, pose: Vector) -> Evaluator:
     """Residual and Jacobian of one target by Pinocchio, one configuration at a time.
 
-    One ``computeFrameJacobian`` (which also runs the forward kinematics) and one
-    ``updateFramePlacement`` a call, in the calling thread's ``Data``. The task rows
+    One ``computeFrameJacobian`` a call (which also runs the forward kinematics and
+    updates the frame's placement), in the calling thread's ``Data``. The task rows
     are J_base's x, y, z and omega_z rows; its omega_x, omega_y rows are zero (the
     joint axes are vertical), as are those of the orientation residual of a SCARA
     pose, so the task system is the whole 6-row one. (A closure: its names are
     cells, not attributes, in the solve's innermost call.)
     """
     model, data, frame = robot.model, robot.data, robot.tool_frame_id
+    # computeFrameJacobian is computeJointJacobians then updateFramePlacement (its
+    # documentation): it leaves the frame's pose in data.oMf, of which this is a live view
+    placement = data.oMf[frame]
     px, py, pz, yaw = pose
     atan2 = math.atan2
 
     def evaluate(q: Vector) -> tuple[Vector, Rows]:
         """(e4, J_task rows) at q."""
         J = _frame_jacobian(model, data, _array(q), frame, _LOCAL_WORLD_ALIGNED).tolist()
-        (r00, _, _, x), (r10, _, _, y), (_, _, _, z), _ = _frame_placement(
-            model, data, frame
-        ).homogeneous.tolist()
+        (r00, _, _, x), (r10, _, _, y), (_, _, _, z), _ = placement.homogeneous.tolist()
         d = atan2(r10, r00) - yaw
         return (x - px, y - py, z - pz, d if -_PI < d <= _PI else wrap(d)), (J[0], J[1], J[2], J[5])
 
