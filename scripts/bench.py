@@ -269,7 +269,7 @@ def batches(
     for n in sizes:
         q, dq, ddq = random_states(rng, n)
         poses = pose_from_matrix(forward_kinematics(q))
-        reps = repeats if n <= 100_000 else max(3, repeats // 2)
+        reps = repeats  # (the largest size is the one the targets read: all the repeats)
         for kernel in KERNELS:
             fills = outputs(kernel, n)
             fns = calls(kernel, q, dq, ddq, poses)

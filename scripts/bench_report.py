@@ -12,15 +12,16 @@ from typing import Any
 #: Why a target is missed when it is (what limits it), keyed by the start of its name.
 REASONS = {
     "checked Robot": (
-        "the check of a float64 (4,) array (its dtype, then tolist, sum and isfinite of "
-        "the values: ~0.15 us), the per-thread Data (~0.05 us) and the Python method call "
-        "are a floor next to Pinocchio calls of 0.4-0.8 us"
+        "the floor of a check in Python: the float64 (4,) array's values by tolist and "
+        "one sum (~0.13 us) with the method call and its argument tests (~0.07 us) take "
+        "the whole 1.5x budget of a 0.45-0.5 us Pinocchio call (Jacobian, CRBA); FK also "
+        "reads the per-thread Data (its two calls cannot share one)"
     ),
-    "Robot check=False": "the per-thread Data and the method call alone",
+    "Robot check=False": "the method call and its argument tests alone",
     "one-target numerical IK (pinocchio)": (
-        "a Python-float iteration: each step costs ~2.5 us of Pinocchio calls and "
-        "conversions and ~3-5 us of Python arithmetic (the 4x4 solve alone ~2 us), "
-        "against ik_LM's C++ loop"
+        "a Python-float iteration: ~2.1 us a step for Pinocchio's call and its conversions "
+        "(q to an array, J and the pose to lists), ~1.5 us for the damped 4 x 4 solve and "
+        "~3 us for the step's other arithmetic, against ik_LM's C++ loop"
     ),
     "one-target numerical IK (numba)": (
         "the compiled solve itself takes ~2 us (a third of it numba's call with five "
