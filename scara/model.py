@@ -50,14 +50,18 @@ _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 
 
 class _ThreadData(threading.local):
-    """``.data``: a ``pinocchio.Data`` of the model for each thread, made on first use.
+    """A ``pinocchio.Data`` of the model for each thread (``.data``), made on first use.
+
+    ``.tool_placement`` is a live view of that Data's tool-frame pose (``data.oMf``),
+    for code that reads it after a call that updates it.
 
     (``threading.local`` calls ``__init__`` again, with the same arguments, in every
     thread that touches the object.)
     """
 
-    def __init__(self, model: pin.Model) -> None:
+    def __init__(self, model: pin.Model, tool_frame_id: int) -> None:
         self.data = model.createData()
+        self.tool_placement = self.data.oMf[tool_frame_id]
 
 
 class Robot(RobotDynamics):
@@ -128,7 +132,7 @@ class Robot(RobotDynamics):
             )
         self.tool_frame_id = self.model.getFrameId(self.params.tool_frame)
         self._q_shape = (int(self.model.nq),)
-        self._local = _ThreadData(self.model)
+        self._local = _ThreadData(self.model, self.tool_frame_id)
         #: The Data of single Pinocchio calls (None: they use the per-thread one).
         self._atomic: pin.Data | None = self.model.createData() if CALLS_ARE_ATOMIC else None
         #: (model, that Data, tool frame id): one attribute lookup on the fast paths.

@@ -68,10 +68,15 @@ def pinocchio_target(robot: Robot, pose: Vector) -> Evaluator:
     pose, so the task system is the whole 6-row one. (A closure: its names are
     cells, not attributes, in the solve's innermost call.)
     """
-    model, data, frame = robot.model, robot.data, robot.tool_frame_id
-    # computeFrameJacobian is computeJointJacobians then updateFramePlacement (its
-    # documentation): it leaves the frame's pose in data.oMf, of which this is a live view
-    placement = data.oMf[frame]
+    local = robot._local  # the calling thread's Data, and a live view of its tool pose
+    model, data, placement, frame = (
+        robot.model,
+        local.data,
+        local.tool_placement,
+        robot.tool_frame_id,
+    )
+    # (computeFrameJacobian is computeJointJacobians then updateFramePlacement, as its
+    # documentation says: it leaves the frame's pose in data.oMf, which the view reads)
     px, py, pz, yaw = pose
     atan2 = math.atan2
 
@@ -364,13 +369,12 @@ def iterate(
             h, _, Ja, fell = _step(s, singular, mu, q, ea, Ja)
             falls += fell
         q_new = project(q[0] + h[0], q[1] + h[1], q[2] + h[2], q[3] + h[3])
-        d0, d1, d2 = q_new[0] - q[0], q_new[1] - q[1], q_new[2] - q[2]
-        stuck = (
-            abs(d0 if -_PI < d0 <= _PI else wrap(d0)) <= stall
-            and abs(d1 if -_PI < d1 <= _PI else wrap(d1)) <= stall
-            and abs(d2 if -_PI < d2 <= _PI else wrap(d2)) <= stall
+        stuck = (  # the largest joint step <= stall (each difference computed when needed)
+            abs(d if -_PI < (d := q_new[0] - q[0]) <= _PI else wrap(d)) <= stall
+            and abs(d if -_PI < (d := q_new[1] - q[1]) <= _PI else wrap(d)) <= stall
+            and abs(d if -_PI < (d := q_new[2] - q[2]) <= _PI else wrap(d)) <= stall
             and abs(q_new[3] - q[3]) <= stall
-        )  # the largest joint step <= stall
+        )
         escape = False
         if singular and escs < max_escapes:  # a singular stationary point?
             gradient = frobenius = 0.0
@@ -388,8 +392,7 @@ def iterate(
         its += 1
         e4n, J4n = evaluate(q_new)
         accept = True
-        if method == 2:  # the gain ratio rho of the damped step (as compiled)
-            a0, a1, a2, a3 = ea
+        if method == 2:  # the gain ratio rho of the damped step (as compiled; a0..a3 = ea)
             cost = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3
             h0, h1, h2, h3 = h
             g0, g1, g2, g3 = g

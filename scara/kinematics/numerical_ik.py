@@ -247,21 +247,19 @@ _pinocchio: Any = None  # scara.kinematics._ik_pinocchio, imported on first use 
 
 
 def _solve_pinocchio(
-    pose: NDArray[np.float64], start: NDArray[np.float64], robot: Robot, o: Options
+    pose: tuple[float, ...], start: tuple[float, ...], robot: Robot, o: Options
 ) -> NumericalIKResult:
+    """The Python-float solve of a finite (4,) pose from a finite (4,) start (tuples)."""
     global _pinocchio
     if _pinocchio is None:
         from scara.kinematics import _ik_pinocchio
 
         _pinocchio = _ik_pinocchio
     g = robot.geometry
-    start_t, pose_t = tuple(start.tolist()), tuple(pose.tolist())  # (also the result's copies)
     q, status, iterations, fallbacks, escapes, history = _pinocchio.iterate(
-        _pinocchio.pinocchio_target(robot, pose_t), start_t, python_setup(g, o)
+        _pinocchio.pinocchio_target(robot, pose), start, python_setup(g, o)
     )
-    return PythonIKResult._of(
-        q, status, iterations, fallbacks, escapes, history, start_t, pose_t, o, g
-    )
+    return PythonIKResult._of(q, status, iterations, fallbacks, escapes, history, start, pose, o, g)
 
 
 def solve(
@@ -311,18 +309,22 @@ def solve(
     o = check_options(method, tol_position, tol_yaw, max_iterations, limits, position_weight)
     compiled = _numba() if backend == "auto" else _backend(backend) == "numba"
     g = None if robot is None else robot.geometry
-    if (  # the common case: float64 (4,) arrays, whose finiteness the kernel checks
-        compiled
-        and type(target) is np.ndarray  # (a subclass takes the general path)
+    if (  # the common case: float64 (4,) arrays (a subclass takes the general path)
+        type(target) is np.ndarray
         and type(q0) is np.ndarray
         and target.dtype is _F64
         and q0.dtype is _F64
         and target.shape == (4,)
         and q0.shape == (4,)
     ):
-        result = _solve_compiled(target, q0, g or default_geometry(), o)
-        if result is not None:
-            return result
+        if compiled:  # (the kernel checks their finiteness)
+            result = _solve_compiled(target, q0, g or default_geometry(), o)
+            if result is not None:
+                return result
+        else:
+            pose_t, start_t = tuple(target.tolist()), tuple(q0.tolist())
+            if math.isfinite(sum(pose_t) + sum(start_t)):  # (NaN if any is NaN or inf)
+                return _solve_pinocchio(pose_t, start_t, robot or _default_robot(), o)
     pose = _target_pose(target)  # the general checks (they raise on what the kernel refused)
     start = np.zeros(4) if q0 is None else _vector4("q0", q0)
     if compiled:
@@ -330,7 +332,9 @@ def solve(
         if result is None:  # unreachable: the checks above refuse what the kernel does
             raise InputError("target", "target and q0 must be finite")
         return result
-    return _solve_pinocchio(pose, start, robot or _default_robot(), o)
+    return _solve_pinocchio(
+        tuple(pose.tolist()), tuple(start.tolist()), robot or _default_robot(), o
+    )
 
 
 @cache
