@@ -413,7 +413,8 @@ def solve_batch(
             )
         robot = _default_robot()
         for k in range(n):
-            r = _solve_pinocchio(flat_poses[k], flat_start[k], robot, o)
+            pose_k, start_k = tuple(flat_poses[k].tolist()), tuple(flat_start[k].tolist())
+            r = _solve_pinocchio(pose_k, start_k, robot, o)
             q[k] = r.q
             e[k] = (r.position_errors[-1], 0.0, 0.0, r.yaw_errors[-1])  # the norms
             code[k] = STATUS.index(r.status)
