@@ -21,7 +21,13 @@ Three methods solve F(q) = 0 for the task residual, in SI::
   regular solution): a step is accepted when the actual decrease of |e|^2 is at least
   ``DLS_ACCEPT`` of the decrease the linear model predicts (ratio rho); mu is divided
   by 4 when rho > 0.75 and multiplied by 4 when rho < 0.25. A rejected step costs an
-  iteration and leaves q where it was.
+  iteration and leaves q where it was. The 4x4 system is symmetric positive definite:
+  it is solved by elimination without pivoting (Cholesky's operations without the
+  square roots), and the predicted decrease taken from it as h . (lambda h - J^T e),
+  which equals |e|^2 - |e + J h|^2 for its solution h (it is h^T J^T J h +
+  2 lambda |h|^2 >= 0) without that difference's cancellation near convergence;
+  should rounding give a pivot that is not positive (a singular J with a tiny
+  lambda), partial pivoting takes over.
 
 Two implementations run this one iteration (the same steps, safeguards and options):
 
