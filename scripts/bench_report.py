@@ -258,10 +258,12 @@ much one run moves).
 
 {single}
 
-`Robot` checks every input (a finite float64 (4,) array takes a fast path; lists,
-other dtypes and batches the general one) and computes in the calling thread's own
-Pinocchio `Data`, so one `Robot` can be shared by threads. The per-thread `Data` costs
-the attribute lookup above, cheaper than a lock.
+`Robot` checks every input (a finite float64 (4,) array takes a fast path: its values
+by `tolist` and one sum; lists, other dtypes and batches the general one), so one
+`Robot` can be shared by threads: the Jacobian, RNEA and CRBA are one Pinocchio call
+each, which holds the GIL from start to end, and compute in one `Data` kept for such
+calls; FK is two calls and computes in the calling thread's own `Data`, whose lookup
+costs the attribute read above, cheaper than a lock.
 
 ## Batches against the write bound and a Pinocchio loop
 
