@@ -36,6 +36,7 @@ _TWO_PI = 2.0 * math.pi
 _THREE_PI = 3.0 * math.pi
 _array = np.array
 _frame_jacobian = pin.computeFrameJacobian
+_xyz_quaternion = pin.SE3ToXYZQUAT  # (x, y, z, qx, qy, qz, qw): one conversion, not 16
 _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 #: The Jacobi SVD's orthogonality threshold and sweep cap (as compiled).
 _JACOBI_EPS = 1e-15
@@ -83,8 +84,9 @@ def pinocchio_target(robot: Robot, pose: Vector) -> Evaluator:
     def evaluate(q: Vector) -> tuple[Vector, Rows]:
         """(e4, J_task rows) at q."""
         J = _frame_jacobian(model, data, _array(q), frame, _LOCAL_WORLD_ALIGNED).tolist()
-        (r00, _, _, x), (r10, _, _, y), (_, _, _, z), _ = placement.homogeneous.tolist()
-        d = atan2(r10, r00) - yaw
+        x, y, z, qx, qy, qz, qw = _xyz_quaternion(placement).tolist()
+        # the yaw atan2(R[1, 0], R[0, 0]), R's two entries written with the quaternion
+        d = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)) - yaw
         return (x - px, y - py, z - pz, d if -_PI < d <= _PI else wrap(d)), (J[0], J[1], J[2], J[5])
 
     return evaluate
