@@ -419,7 +419,7 @@ def ik_side_by_side(
     for m, b in variants:
         fns[f"{m} {b}"] = scara_solves(m, b)
     success = {k: float(np.mean([r.success for r in fn()])) for k, fn in fns.items()}
-    s = in_turn_samples(fns, max(3, repeats // 2))
+    s = in_turn_samples(fns, repeats)
     t = {k: statistics.median(v) for k, v in s.items()}
     single = {
         k: {"us": t[k] / n_ik * 1e6, "success": success[k], "speedup": paired(s, "ik_LM", k)}
