@@ -29,6 +29,7 @@ from scara.kinematics.closed_form import (
     pose_from_matrix,
     wrap_angle,
 )
+from scara.kinematics.ik_result import history_norms
 from scara.kinematics.numerical_ik import METHODS, solve, solve_batch
 from scara.model import Robot
 
@@ -91,7 +92,7 @@ def test_implementations_take_bit_identical_steps(geometry, method, limits, weig
         np.testing.assert_array_equal(out[3, nk.O_Q0 : nk.O_Q0 + 4], start)
         np.testing.assert_array_equal(out[3, nk.O_TARGET : nk.O_TARGET + 4], target)
         np.testing.assert_array_equal(out[3, :4], q_py)
-        np.testing.assert_array_equal(out[:3, : len(history)], np.array(history).T)
+        np.testing.assert_array_equal(out[:3, : len(history)], history_norms(history))
         seen["fallback"] += fallbacks > 0
         seen["escape"] += escapes > 0
         seen[_ik_setup.STATUS[code]] += 1

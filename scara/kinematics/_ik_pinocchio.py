@@ -279,14 +279,15 @@ def _step(
 
 def iterate(
     evaluate: Evaluator, q0: Vector, s: Setup
-) -> tuple[Vector, int, int, int, int, list[tuple[float, float, float]]]:
-    """One solve: (q, status, iterations, fallback steps, escapes, history).
+) -> tuple[Vector, int, int, int, int, list[Vector]]:
+    """One solve: (q, status, iterations, fallback steps, escapes, residuals).
 
-    The history holds (|e|, |e_position|, |e_yaw|) of each accepted iterate, the start
-    first. Written for the interpreter: the Setup unpacked into locals at once (a
-    NamedTuple field costs an attribute lookup a use), the damped step, its gain ratio,
-    the wrap and the clamp inlined where the common case needs no call; the operations
-    and their order are the compiled loop's.
+    The residuals are the task residual e (4,) of each accepted iterate, the start
+    first (:func:`scara.kinematics.ik_result.history_norms` makes the history of norms
+    the compiled kernel records). Written for the interpreter: the Setup unpacked into
+    locals at once (a NamedTuple field costs an attribute lookup a use), the damped
+    step, its gain ratio, the wrap and the clamp inlined where the common case needs no
+    call; the operations and their order are the compiled loop's.
     """
     (
         offset2,
@@ -333,13 +334,14 @@ def iterate(
             )
         return (a0, a1, a2, a3)
 
-    history: list[tuple[float, float, float]] = []
+    history: list[Vector] = []
     q = project(*q0)
     e4, J4 = evaluate(q)
     e0, e1, e2, e3 = e4
-    position = sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    history.append((sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3), position, abs(e3)))
-    status = CONVERGED if position <= tol_p and abs(e3) <= tol_y else _RUNNING
+    history.append(e4)
+    status = (
+        CONVERGED if sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= tol_p and abs(e3) <= tol_y else _RUNNING
+    )
     its = falls = escs = 0
     while status == _RUNNING and its < cap:
         if weighted:
@@ -419,9 +421,8 @@ def iterate(
         if accept and not stalled:
             q, e4, J4 = q_new, e4n, J4n
             e0, e1, e2, e3 = e4
-            position = sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            history.append((sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3), position, abs(e3)))
-            if position <= tol_p and abs(e3) <= tol_y:
+            history.append(e4)
+            if sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= tol_p and abs(e3) <= tol_y:
                 status = CONVERGED
         if stalled:
             status = STALLED

@@ -244,7 +244,7 @@ class PythonIKResult(NumericalIKResult):
 
     @cached_property
     def _history(self) -> NDArray[np.float64]:
-        return np.array(self._raw[5]).T
+        return history_norms(self._raw[5])
 
     @cached_property
     def residuals(self) -> NDArray[np.float64]:
@@ -285,6 +285,18 @@ class PythonIKResult(NumericalIKResult):
     def pose(self) -> NDArray[np.float64]:
         """(4,) the target (x, y, z [m], yaw [rad]) (a copy)."""
         return np.array(self._raw[7])
+
+
+def history_norms(residuals: list[tuple[float, float, float, float]]) -> NDArray[np.float64]:
+    """(3, k) rows |e|, |e_position|, |e_yaw| of k task residuals e (4,) [SI].
+
+    The operations of the compiled kernel's record, in its order (numpy's elementwise
+    products, sums and square roots round as the scalar ones): the same bits.
+    """
+    e = np.array(residuals).reshape(-1, 4)
+    e0, e1, e2, e3 = e[:, 0], e[:, 1], e[:, 2], e[:, 3]
+    position = e0 * e0 + e1 * e1 + e2 * e2
+    return np.stack([np.sqrt(position + e3 * e3), np.sqrt(position), np.abs(e3)])
 
 
 def violations(q: NDArray[np.float64], g: ScaraGeometry | None) -> tuple[str, ...]:
