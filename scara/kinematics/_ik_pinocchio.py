@@ -293,7 +293,7 @@ def iterate(
         offset2,
         (l0, l1, l2, l3),
         (u0, u1, u2, u3),
-        (k0, k1, k2, k3),
+        _,  # bounded (in _step)
         tol_p,
         tol_y,
         cap,
@@ -355,16 +355,10 @@ def iterate(
             a0, a1, a2, a3 = ea
             lam = mu * sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3)
             h, g = _damped4(Ja, ea, lam)
-            if clamp:
+            if clamp:  # a joint at a limit may be held there: _step decides
                 q0_, q1_, q2_, q3_ = q
-                h0, h1, h2, h3 = h
-                if (
-                    (k0 and ((q0_ <= l0 and h0 < 0.0) or (q0_ >= u0 and h0 > 0.0)))
-                    or (k1 and ((q1_ <= l1 and h1 < 0.0) or (q1_ >= u1 and h1 > 0.0)))
-                    or (k2 and ((q2_ <= l2 and h2 < 0.0) or (q2_ >= u2 and h2 > 0.0)))
-                    or (k3 and ((q3_ <= l3 and h3 < 0.0) or (q3_ >= u3 and h3 > 0.0)))
-                ):
-                    # (the same h and g, then the held joint dropped; a damped step: g is set)
+                if not (l0 < q0_ < u0 and l1 < q1_ < u1 and l2 < q2_ < u2 and l3 < q3_ < u3):
+                    # (the same h and g, then a held joint dropped; a damped step: g is set)
                     h, g, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # type: ignore[assignment]
         elif method == 0 and not singular:
             x = _solve4(Ja, ea)
