@@ -207,9 +207,10 @@ class PythonIKResult(NumericalIKResult):
     """A :class:`NumericalIKResult` of the Python-float loop, built lazily.
 
     The loop's own tuples and lists are kept (``_raw``: q, status code, iterations,
-    fallback steps, escapes, history, q0, pose, options) and the fields made from them
-    on first use, as :class:`CompiledIKResult` does from the kernel's array: numpy
-    arrays cost about a microsecond each to build, most callers read two fields.
+    fallback steps, escapes, the residuals of the accepted iterates, q0, pose, options)
+    and the fields made from them on first use, as :class:`CompiledIKResult` does from
+    the kernel's array: numpy arrays cost about a microsecond each to build, most
+    callers read two fields.
     """
 
     _raw: tuple[Any, ...]  # (not a field: set by _of, in the instance's __dict__)
