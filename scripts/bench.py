@@ -418,27 +418,33 @@ def ik_side_by_side(
         variants = [v for v in variants if v[1] == "pinocchio"]
     for m, b in variants:
         fns[f"{m} {b}"] = scara_solves(m, b)
+    # the batched solver and the analytic IK in the same turns (their own, more targets)
+    many, _, q0_many = ik_targets(rng, max(n_ik, min(n_batch, 10_000)))
+    batched_fns = {
+        f"batched {m}": (lambda m=m: numerical_ik.solve_batch(many, q0_many, m, **tol))
+        for m in ("newton", "dls")
+    }
+    batched_fns["analytic"] = lambda: batch.ik(many)
     success = {k: float(np.mean([r.success for r in fn()])) for k, fn in fns.items()}
-    s = in_turn_samples(fns, repeats)
+    s = in_turn_samples(fns | batched_fns, repeats)
     t = {k: statistics.median(v) for k, v in s.items()}
     single = {
         k: {"us": t[k] / n_ik * 1e6, "success": success[k], "speedup": paired(s, "ik_LM", k)}
         for k in fns
         if k != "ik_LM"
     }
-    many, _, q0_many = ik_targets(rng, max(n_ik, min(n_batch, 10_000)))
+    per_target = len(many) / n_ik  # (ik_LM's time a target over theirs)
     batched = {}
     for method in ("newton", "dls"):
-        result = numerical_ik.solve_batch(many, q0_many, method, **tol)
-        t_b = in_turn(
-            {"b": lambda m=method: numerical_ik.solve_batch(many, q0_many, m, **tol)}, repeats
-        )
+        key = f"batched {method}"
         batched[method] = {
-            "us": t_b["b"] / len(many) * 1e6,
-            "success": float(result.success.mean()),
+            "us": t[key] / len(many) * 1e6,
+            "success": float(batched_fns[key]().success.mean()),
             "targets": len(many),
+            "speedup": paired(s, "ik_LM", key) * per_target,
         }
-    t_analytic = in_turn({"ik": lambda: batch.ik(many)}, repeats)["ik"] / len(many)
+    t_analytic = t["analytic"] / len(many)
+    analytic_speedup = paired(s, "ik_LM", "analytic") * per_target
     return {
         "targets": n_ik,
         "ik_LM_us": t["ik_LM"] / n_ik * 1e6,
@@ -446,6 +452,7 @@ def ik_side_by_side(
         "single": single,
         "batched": batched,
         "analytic_batch_us": t_analytic * 1e6,
+        "analytic_speedup": analytic_speedup,
     }
 
 
@@ -524,8 +531,7 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             )
             met = check(speedup) and fair[best]["success"] >= lm_success
             add(f"one-target numerical IK ({backend}) vs ik_LM: speed-up", speedup, goal, met, note)
-        batched = min(ik["batched"].values(), key=lambda v: v["us"])
-        ratio = ik["ik_LM_us"] / batched["us"]
+        ratio = max(v["speedup"] for v in ik["batched"].values())
         add("batched numerical IK vs ik_LM", ratio, ">= 10x faster", ratio >= 10, "per target")
     for r in results["single"]["rows"]:
         add(

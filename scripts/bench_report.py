@@ -151,7 +151,7 @@ def rtb_tables(results: dict[str, Any]) -> str:
             "IK: batch analytic, both branches, us/pose",
             fmt(ik["ik_LM_us"]),
             fmt(ik["analytic_batch_us"]),
-            f"{ik['ik_LM_us'] / ik['analytic_batch_us']:.0f}",
+            f"{ik['analytic_speedup']:.0f}",
         ]
     )
     for name, v in ik["single"].items():
@@ -169,7 +169,7 @@ def rtb_tables(results: dict[str, Any]) -> str:
                 f"IK: batched, scara {name}, us/target",
                 fmt(ik["ik_LM_us"]),
                 fmt(v["us"]),
-                f"{ik['ik_LM_us'] / v['us']:.1f}",
+                f"{v['speedup']:.1f}",
             ]
         )
     success = ", ".join(f"{k} {v['success']:.1%}" for k, v in ik["single"].items())
