@@ -43,8 +43,7 @@ CALLS_ARE_ATOMIC: bool = getattr(sys, "_is_gil_enabled", lambda: True)()
 
 # Module-level names for the hot paths (a global lookup instead of two attribute ones).
 _F64 = np.dtype(np.float64)
-_forward_kinematics = pin.forwardKinematics
-_update_frame_placement = pin.updateFramePlacement
+_frames_forward_kinematics = pin.framesForwardKinematics
 _compute_frame_jacobian = pin.computeFrameJacobian
 _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 
@@ -53,7 +52,7 @@ class _ThreadData(threading.local):
     """A ``pinocchio.Data`` of the model for each thread (``.data``), made on first use.
 
     ``.tool_placement`` is a live view of that Data's tool-frame pose (``data.oMf``),
-    for code that reads it after a call that updates it.
+    for code that reads it after a call that updates it; ``.fk`` the pair of the two.
 
     (``threading.local`` calls ``__init__`` again, with the same arguments, in every
     thread that touches the object.)
@@ -62,6 +61,7 @@ class _ThreadData(threading.local):
     def __init__(self, model: pin.Model, tool_frame_id: int) -> None:
         self.data = model.createData()
         self.tool_placement = self.data.oMf[tool_frame_id]
+        self.fk = (self.data, self.tool_placement)
 
 
 class Robot(RobotDynamics):
@@ -196,15 +196,14 @@ class Robot(RobotDynamics):
                 a, b, c, d = q.tolist()  # type: ignore[union-attr]
                 s = a + b + c + d  # NaN if any value is NaN or infinite (inf - inf, too)
                 if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
-                    model, _, frame_id = self._single
-                    data = self._local.data  # (two calls: the per-thread Data)
-                    _forward_kinematics(model, data, q)
-                    return _update_frame_placement(model, data, frame_id).homogeneous
+                    # one call, then the live view of the per-thread Data's tool pose
+                    data, placement = self._local.fk
+                    _frames_forward_kinematics(self.model, data, q)
+                    return placement.homogeneous
             else:
-                model, _, frame_id = self._single
-                data = self._local.data
-                _forward_kinematics(model, data, q)
-                return _update_frame_placement(model, data, frame_id).homogeneous
+                data, placement = self._local.fk
+                _frames_forward_kinematics(self.model, data, q)
+                return placement.homogeneous
         except (AttributeError, TypeError, ValueError):  # not an array, or not (4,)
             pass
         return self.frame_pose(q, self.params.tool_frame)

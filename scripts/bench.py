@@ -139,9 +139,11 @@ def single_calls(robot: Robot, repeats: int, number: int) -> dict[str, Any]:
     dq = np.array([0.1, -0.2, 0.3, 0.05])
     ddq = np.array([1.0, 2.0, 3.0, 0.5])
 
+    placement = data.oMf[frame]  # a live view: the calls Robot.tool_pose makes
+
     def raw_fk() -> np.ndarray:
-        pin.forwardKinematics(model, data, q)
-        return pin.updateFramePlacement(model, data, frame).homogeneous
+        pin.framesForwardKinematics(model, data, q)
+        return placement.homogeneous
 
     cases = {
         "FK (tool0 pose)": (raw_fk, lambda: robot.tool_pose(q), lambda: robot.tool_pose(q, False)),

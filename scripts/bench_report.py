@@ -15,7 +15,8 @@ REASONS = {
         "the floor of a check in Python: the float64 (4,) array's values by tolist and "
         "one sum (~0.13 us) with the method call and its argument tests (~0.07 us) take "
         "the whole 1.5x budget of a 0.45-0.5 us Pinocchio call (Jacobian, CRBA); FK also "
-        "reads the per-thread Data (its two calls cannot share one)"
+        "reads the per-thread Data (its call and the read of the pose after it cannot "
+        "share one)"
     ),
     "Robot check=False": "the method call and its argument tests alone",
     "one-target numerical IK (pinocchio)": (
@@ -262,8 +263,9 @@ much one run moves).
 by `tolist` and one sum; lists, other dtypes and batches the general one), so one
 `Robot` can be shared by threads: the Jacobian, RNEA and CRBA are one Pinocchio call
 each, which holds the GIL from start to end, and compute in one `Data` kept for such
-calls; FK is two calls and computes in the calling thread's own `Data`, whose lookup
-costs the attribute read above, cheaper than a lock.
+calls; FK (`framesForwardKinematics`, then the pose read from a live view of
+`data.oMf`, also the raw column's calls) computes in the calling thread's own `Data`,
+whose lookup costs the attribute read above, cheaper than a lock.
 
 ## Batches against the write bound and a Pinocchio loop
 

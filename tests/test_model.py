@@ -360,7 +360,7 @@ def test_a_shared_robot_gives_serial_results_in_threads():
 def test_one_data_is_safe_for_single_pinocchio_calls_and_not_for_two():
     """What CALLS_ARE_ATOMIC relies on, and that the harness would see it fail: threads
     sharing one Data through single calls that return a new array (Jacobian, RNEA,
-    CRBA) get the serial results; through the two calls of FK (forwardKinematics, then
+    CRBA) get the serial results; through two calls in a row (forwardKinematics, then
     updateFramePlacement) they read each other's configurations."""
     import pinocchio as pin
 
