@@ -25,9 +25,9 @@ REASONS = {
         "~3 us for the step's other arithmetic, against ik_LM's C++ loop"
     ),
     "one-target numerical IK (numba)": (
-        "the compiled solve itself takes ~2 us (a third of it numba's call with five "
-        "arrays); checking the options, the target and the start and building the result "
-        "(five arrays, fourteen fields) in Python add ~3.5 us"
+        "the compiled solve itself takes ~1 us (numba's call with five arrays ~0.4 us of "
+        "it); checking the options, the target and the start and building the result in "
+        "Python add ~2 us"
     ),
     "batch IK (both branches) vs the write bound": (
         "a row needs one acos, two atan2 and a sqrt from libm (~60 ns; numba has no "

@@ -17,6 +17,7 @@ nothing. No fast-math: the kernel rounds like the Python loop.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -306,7 +307,15 @@ def _step(
     return 0
 
 
-@njit(cache=True)  # with the GIL: releasing it would cost more than a short solve
+#: numba's options for the two entry points: no reference counting (``_nrt=False``, the
+#: option numba's own ``register_jitable`` documents "to disable runtime allocation").
+#: Every scratch and output array comes from the caller, who keeps it alive; with the
+#: counting on, each of the ~20 array views a solve takes of them costs an atomic
+#: increment and decrement, more than half of a solve's time (2.4 us against 1.0 us).
+_NO_REFCOUNTS: dict[str, Any] = {"cache": True, "_nrt": False}
+
+
+@njit(**_NO_REFCOUNTS)  # with the GIL: releasing it would cost more than a short solve
 def solve_one(
     target: np.ndarray, q0: np.ndarray, setup: np.ndarray, w: np.ndarray, out: np.ndarray
 ) -> int:  # pragma: no cover - compiled
@@ -450,7 +459,7 @@ def _solve(
     return status
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True, **_NO_REFCOUNTS)
 def solve_many(
     targets: np.ndarray,
     q0: np.ndarray,
@@ -459,9 +468,12 @@ def solve_many(
     e_out: np.ndarray,
     status: np.ndarray,
     counts: np.ndarray,
+    w: np.ndarray,
+    history: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """:func:`solve_one` on each row: q_out, e_out (N, 4), status (N,), counts (N, 4)."""
-    w = np.empty(WORK_SHAPE)
-    history = np.empty((3, 1))
+    """:func:`solve_one` on each row: q_out, e_out (N, 4), status (N,), counts (N, 4).
+
+    w (:data:`WORK_SHAPE`) and history (3, 1) are the caller's scratch.
+    """
     for i in range(targets.shape[0]):
         status[i] = _solve(targets[i], q0[i], setup, w, q_out[i], e_out[i], history, counts[i])

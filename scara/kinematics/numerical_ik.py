@@ -407,9 +407,12 @@ def solve_batch(
     q, e = np.empty((n, 4)), np.empty((n, 4))
     code, counts = np.empty(n, dtype=np.int64), np.empty((n, 4), dtype=np.int64)
     if _backend(backend) == "numba":
-        from scara.batch._numba_ik import solve_many
+        from scara.batch._numba_ik import WORK_SHAPE, solve_many
 
-        solve_many(flat_poses, flat_start, compiled_setup(g, o), q, e, code, counts)
+        scratch, history = np.empty(WORK_SHAPE), np.empty((3, 1))
+        solve_many(
+            flat_poses, flat_start, compiled_setup(g, o), q, e, code, counts, scratch, history
+        )
     else:
         if geometry is not None and geometry != default_geometry():
             from scara.batch import BackendError
