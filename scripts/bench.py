@@ -46,7 +46,7 @@ import numpy as np
 import pinocchio as pin
 
 import scara
-from scara import batch
+from scara import batch, files
 from scara.dynamics import lagrange
 from scara.kinematics import numerical_ik
 from scara.kinematics.closed_form import forward_kinematics, pose_from_matrix
@@ -589,12 +589,14 @@ def main(argv: list[str] | None = None) -> int:
     results["targets"] = targets(results)
     print(report(results))
     if args.json:
-        args.json.write_text(json.dumps(results, indent=2))
+        files.write_text(args.json, json.dumps(results, indent=2))
         print(f"wrote {args.json}")
     if args.markdown:
         command = "python scripts/bench.py" + (" --quick" if args.quick else "")
         command += f" --repeats {args.repeats}" if args.repeats != 9 else ""
-        args.markdown.write_text(markdown_page(results, f"{command} --markdown {args.markdown}"))
+        files.write_text(
+            args.markdown, markdown_page(results, f"{command} --markdown {args.markdown}")
+        )
         print(f"wrote {args.markdown}")
     return 0
 

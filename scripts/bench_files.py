@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scara import files
 from scara.cli.common import format_table
 from scara.kinematics.closed_form import default_geometry, forward_kinematics, pose_from_matrix
 
@@ -225,7 +226,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write("the launcher's memory may hide the children's: peak RSS invalid\n")
         return 1
     if args.json:
-        args.json.write_text(
+        files.write_text(
+            args.json,
             json.dumps(
                 {
                     "rows": args.rows,
@@ -236,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
                     "cases": rows,
                 },
                 indent=2,
-            )
+            ),
         )
     return 0
 

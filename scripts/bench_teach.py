@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scara import files
 from scara.cli.common import format_table
 from scara.params import default_params
 from scara.urdf import generate_urdf
@@ -162,10 +163,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_teach: error: {problems} events were refused", file=sys.stderr)
         return 1
     if args.json is not None:
-        args.json.write_text(
+        files.write_text(
+            args.json,
             json.dumps(
                 {"repeats": args.repeats, "target_ms": TARGET_MS, "cases": payload}, indent=2
-            )
+            ),
         )
 
     return 0

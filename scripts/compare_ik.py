@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scara import files
 from scara.cli.common import format_table
 from scara.kinematics.closed_form import (
     default_geometry,
@@ -322,7 +323,8 @@ def main(argv: list[str] | None = None) -> int:
         plot(args.plot, plotted)
         print(f"\nwrote {args.plot}")
     if args.json:
-        args.json.write_text(
+        files.write_text(
+            args.json,
             json.dumps(
                 {
                     "units": {"time": "us", "tolerance_position": "m", "tolerance_yaw": "rad"},
@@ -338,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
                     "rows": payload_rows,
                 },
                 indent=2,
-            )
+            ),
         )
         print(f"wrote {args.json}")
     return 0

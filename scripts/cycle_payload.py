@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scara import files
 from scara.motion.limits import limits_from_params, max_static_payload, with_payload
 from scara.motion.plan import VARIANTS, baselines, payload_for_cycle_time, plan_cycle
 from scara.params import default_params
@@ -158,14 +159,6 @@ def splice(doc: str, body: str) -> str:
     return f"{head}{BEGIN}\n{body}\n{END}{tail}"
 
 
-def write_atomically(path: Path, text: str) -> None:
-    """Write text to a temporary file beside ``path``, then rename it."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Rewrite or check the docs tables; return the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -188,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         print(f"{args.doc}: the cycle tables are up to date")
         return 0
-    write_atomically(args.doc, fresh)
+    files.write_text(args.doc, fresh)
     draw(IMAGE, payload_curve(24, largest)[1], largest)
     print(body)
     print(f"\nwrote {args.doc} and {IMAGE}")

@@ -72,6 +72,8 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from scara import files
+
 ROOT = Path(__file__).resolve().parent.parent
 
 #: Scripts whose output holds timings: (checked for structure only, extra arguments
@@ -476,7 +478,7 @@ def process(
         lines[block.start : block.end] = fresh
         stale.append(f"{block.name}: updated")
     if stale and not check:
-        _write_atomic(page, "\n".join(lines))
+        files.write_text(page, "\n".join(lines))
     return stale[::-1]
 
 
@@ -486,17 +488,6 @@ def _describe(block: Block, current: list[str], fresh: list[str]) -> str:
     shown = "\n".join(f"    {d}" for d in diff[2:14])
     more = "\n    ..." if len(diff) > 14 else ""
     return f"{block.name}: stale ({kind} differs)\n{shown}{more}"
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def main(argv: Sequence[str] | None = None) -> int:
