@@ -30,7 +30,6 @@ class RobotDynamics:
 
     model: pin.Model
     _local: Any
-    _atomic: pin.Data | None
     _single: tuple[pin.Model, pin.Data | None, int]
 
     @property
@@ -115,7 +114,7 @@ class RobotDynamics:
         Raises:
             InputError: Wrong shape or not finite.
         """
-        try:  # the fast path, as in Robot.tool_pose (one call: the atomic Data)
+        try:  # the fast path, as in Robot.tool_pose (one call: the single-call Data)
             if check:
                 a, b, c, d = q.tolist()  # type: ignore[union-attr]
                 s = a + b + c + d

@@ -51,8 +51,8 @@ _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 class _ThreadData(threading.local):
     """A ``pinocchio.Data`` of the model for each thread (``.data``), made on first use.
 
-    ``.tool_placement`` is a live view of that Data's tool-frame pose (``data.oMf``),
-    for code that reads it after a call that updates it; ``.fk`` the pair of the two.
+    ``.fk`` is the pair of that Data and a live view of its tool-frame pose
+    (``data.oMf``), for code that reads the pose after a call that updates it.
 
     (``threading.local`` calls ``__init__`` again, with the same arguments, in every
     thread that touches the object.)
@@ -60,8 +60,7 @@ class _ThreadData(threading.local):
 
     def __init__(self, model: pin.Model, tool_frame_id: int) -> None:
         self.data = model.createData()
-        self.tool_placement = self.data.oMf[tool_frame_id]
-        self.fk = (self.data, self.tool_placement)
+        self.fk = (self.data, self.data.oMf[tool_frame_id])
 
 
 class Robot(RobotDynamics):
@@ -133,10 +132,13 @@ class Robot(RobotDynamics):
         self.tool_frame_id = self.model.getFrameId(self.params.tool_frame)
         self._q_shape = (int(self.model.nq),)
         self._local = _ThreadData(self.model, self.tool_frame_id)
-        #: The Data of single Pinocchio calls (None: they use the per-thread one).
-        self._atomic: pin.Data | None = self.model.createData() if CALLS_ARE_ATOMIC else None
-        #: (model, that Data, tool frame id): one attribute lookup on the fast paths.
-        self._single = (self.model, self._atomic, self.tool_frame_id)
+        #: (model, the Data of single Pinocchio calls or None for the per-thread one,
+        #: tool frame id): one attribute lookup on the fast paths.
+        self._single = (
+            self.model,
+            self.model.createData() if CALLS_ARE_ATOMIC else None,
+            self.tool_frame_id,
+        )
 
     @cached_property
     def geometry(self) -> ScaraGeometry:
@@ -294,7 +296,7 @@ class Robot(RobotDynamics):
             InputError: Not real numbers, wrong shape, not finite, unknown frame.
         """
         if at is None and reference is None and frame == "base":
-            try:  # the fast path, as in tool_pose (one call: the atomic Data)
+            try:  # the fast path, as in tool_pose (one call: the single-call Data)
                 if check:
                     a, b, c, d = q.tolist()  # type: ignore[union-attr]
                     s = a + b + c + d

@@ -6,6 +6,7 @@ import threading
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from helpers import run_in_threads
 from hypothesis import given, settings
@@ -403,17 +404,44 @@ def test_one_data_is_safe_for_single_pinocchio_calls_and_not_for_two():
 
 def test_without_atomic_calls_every_method_uses_the_per_thread_data(monkeypatch):
     """In a free-threaded Python (no GIL) a Robot has no shared Data: the fast paths
-    then compute in the per-thread one, with the same results."""
+    then compute in the per-thread one (the Data Pinocchio is handed is watched), with
+    the same results; with the GIL they compute in the single-call Data."""
+    import scara._robot_dynamics
     import scara.model
 
     robot = Robot()
     monkeypatch.setattr(scara.model, "CALLS_ARE_ATOMIC", False)
     free = Robot()
-    assert free._atomic is None and robot._atomic is not None
+    handed: list[object] = []
+
+    def watched(real):
+        def call(model, data, *args):
+            handed.append(data)
+            return real(model, data, *args)
+
+        return call
+
+    monkeypatch.setattr(scara.model, "_compute_frame_jacobian", watched(pin.computeFrameJacobian))
+    monkeypatch.setattr(scara._robot_dynamics, "_crba", watched(pin.crba))
+    monkeypatch.setattr(scara._robot_dynamics, "_rnea", watched(pin.rnea))
     q, dq, ddq = np.array([0.3, -0.4, 0.5, 0.2]), np.ones(4), np.arange(4.0)
     for check in (True, False):
-        np.testing.assert_array_equal(free.jacobian(q, check=check), robot.jacobian(q))
-        np.testing.assert_array_equal(free.mass_matrix(q, check), robot.mass_matrix(q))
-        np.testing.assert_array_equal(
-            free.inverse_dynamics(q, dq, ddq, check), robot.inverse_dynamics(q, dq, ddq)
-        )
+        for r, data in ((free, free.data), (robot, robot._single[1])):
+            handed.clear()
+            np.testing.assert_array_equal(r.jacobian(q, check=check), pin_jacobian(q))
+            M, tau = r.mass_matrix(q, check), r.inverse_dynamics(q, dq, ddq, check)
+            assert handed == [data, data, data]  # each one fast-path call, in that Data
+            np.testing.assert_array_equal(M, pin.crba(free.model, free.model.createData(), q))
+            np.testing.assert_array_equal(
+                tau, pin.rnea(free.model, free.model.createData(), q, dq, ddq)
+            )
+    assert robot._single[1] is not robot.data and free._single[1] is None
+
+
+def pin_jacobian(q):
+    """J_base of the tool by raw Pinocchio, in a Data of its own."""
+    robot = _shared_robot()
+    model = robot.model
+    return pin.computeFrameJacobian(
+        model, model.createData(), q, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )

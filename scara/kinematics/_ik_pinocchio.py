@@ -69,13 +69,8 @@ def pinocchio_target(robot: Robot, pose: Vector) -> Evaluator:
     pose, so the task system is the whole 6-row one. (A closure: its names are
     cells, not attributes, in the solve's innermost call.)
     """
-    local = robot._local  # the calling thread's Data, and a live view of its tool pose
-    model, data, placement, frame = (
-        robot.model,
-        local.data,
-        local.tool_placement,
-        robot.tool_frame_id,
-    )
+    model, frame = robot.model, robot.tool_frame_id
+    data, placement = robot._local.fk  # the calling thread's Data, a live view of its tool pose
     # (computeFrameJacobian is computeJointJacobians then updateFramePlacement, as its
     # documentation says: it leaves the frame's pose in data.oMf, which the view reads)
     px, py, pz, yaw = pose
