@@ -147,32 +147,26 @@ def rtb_tables(results: dict[str, Any]) -> str:
         ]
         for n, k in rows
     ]
-    rows.append(
-        [
+    ik_rows = [
+        (
             "IK: batch analytic, both branches, us/pose",
-            fmt(ik["ik_LM_us"]),
-            fmt(ik["analytic_batch_us"]),
-            f"{ik['analytic_speedup']:.0f}",
-        ]
-    )
-    for name, v in ik["single"].items():
-        rows.append(
-            [
-                f"IK: one target, scara {name}, us/solve",
-                fmt(ik["ik_LM_us"]),
-                fmt(v["us"]),
-                f"{v['speedup']:.2f}",
-            ]
+            ik["analytic_batch_us"],
+            ik["analytic_speedup"],
+            0,
         )
-    for name, v in ik["batched"].items():
-        rows.append(
-            [
-                f"IK: batched, scara {name}, us/target",
-                fmt(ik["ik_LM_us"]),
-                fmt(v["us"]),
-                f"{v['speedup']:.1f}",
-            ]
-        )
+    ]
+    ik_rows += [
+        (f"IK: one target, scara {name}, us/solve", v["us"], v["speedup"], 2)
+        for name, v in ik["single"].items()
+    ]
+    ik_rows += [
+        (f"IK: batched, scara {name}, us/target", v["us"], v["speedup"], 1)
+        for name, v in ik["batched"].items()
+    ]
+    rows += [
+        [name, fmt(ik["ik_LM_us"]), fmt(us), f"{speedup:.{digits}f}"]
+        for name, us, speedup, digits in ik_rows
+    ]
     success = ", ".join(f"{k} {v['success']:.1%}" for k, v in ik["single"].items())
     batched = ", ".join(
         f"{k} {v['success']:.1%} of {v['targets']:,}" for k, v in ik["batched"].items()
