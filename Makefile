@@ -10,6 +10,9 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+# What an install builds from: a change to any of them reinstalls (setup.py compiles the
+# C input check, scara/_fastcheck.c, into the source tree).
+BUILD := pyproject.toml setup.py scara/_fastcheck.c
 PIP := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 
 .PHONY: demo test lint install install-test install-dev install-viewer install-demo chromium urdf clean
@@ -17,26 +20,26 @@ PIP := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(VENV)/.installed-base: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-base: $(BUILD) | $(BIN)/python
 	$(PIP) -e .
 	touch $@
 
-$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-test: $(BUILD) | $(BIN)/python
 	$(PIP) -e '.[test]'
 	touch $@ $(VENV)/.installed-base $(VENV)/.installed-viewer $(VENV)/.installed-demo
 
 # Lint tools (ruff, mypy) on top of the test extras.
-$(VENV)/.installed-dev: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-dev: $(BUILD) | $(BIN)/python
 	$(PIP) -e '.[dev]'
 	touch $@ $(VENV)/.installed-test $(VENV)/.installed-base $(VENV)/.installed-viewer $(VENV)/.installed-demo
 
 # What make demo runs: the viewer (meshcat) and the motion planner (toppra).
-$(VENV)/.installed-demo: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-demo: $(BUILD) | $(BIN)/python
 	$(PIP) -e '.[viewer,motion]'
 	touch $@ $(VENV)/.installed-base
 
 # The browser viewer (meshcat).
-$(VENV)/.installed-viewer: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-viewer: $(BUILD) | $(BIN)/python
 	$(PIP) -e '.[viewer]'
 	touch $@ $(VENV)/.installed-base
 
@@ -110,7 +113,7 @@ ik-table: install-test
 	$(BIN)/scara workspace --png docs/img/workspace.png
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info
+	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info scara/*.so
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
 
 # scara verify: every cross-check of the project in one table

@@ -18,9 +18,9 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from scara._arrays import as_float_array
+from scara.checks import float64_vectors as _float64_vectors
 from scara.errors import InputError
 
-_F64 = np.dtype(np.float64)
 _rnea = pin.rnea
 _crba = pin.crba
 
@@ -64,28 +64,17 @@ class RobotDynamics:
             InputError: Not real numbers, wrong shape, batch shapes that differ, not
                 finite, or so large that tau is not finite.
 
-        The fast path (three float64 (nq,) arrays) checks tau's finiteness instead of
-        the inputs': NaN and infinity propagate through every product and sum into
-        tau (IEEE 754, 0 * NaN = NaN), so a non-finite input gives a non-finite tau;
-        the general path then names the input.
+        The fast path (three finite float64 (nq,) arrays) also checks tau finite: finite
+        inputs can still overflow (dq = 1e200); the general path then says which.
         """
-        try:  # the fast path: float64 (nq,) arrays, and a finite result (see above)
-            model, data, _ = self._single
-            if not check:
-                return _rnea(model, data or self._local.data, q, dq, ddq)
-            if (
-                q.dtype is _F64  # type: ignore[union-attr]
-                and dq.dtype is _F64  # type: ignore[union-attr]
-                and ddq.dtype is _F64  # type: ignore[union-attr]
-                and q.ndim == dq.ndim == ddq.ndim == 1  # type: ignore[union-attr]
-            ):  # (Pinocchio checks the size, and would take (nq, 1) arrays)
+        model, data, _ = self._single  # (one call: the single-call Data)
+        if not check or _float64_vectors(4, q, dq, ddq):  # the fast path (see Robot)
+            try:
                 tau = _rnea(model, data or self._local.data, q, dq, ddq)
-                a, b, c, d = tau.tolist()
-                s = a + b + c + d  # NaN if any value is NaN or infinite
-                if s - s == 0.0:
+                if not check or _float64_vectors(4, tau):  # (not overflowed)
                     return tau
-        except (AttributeError, TypeError, ValueError):
-            pass
+            except (TypeError, ValueError):  # check=False and not (4,) float arrays
+                pass
         return self._each(
             lambda data, a, b, c: pin.rnea(self.model, data, a, b, c),
             (self.nq,),
@@ -114,18 +103,12 @@ class RobotDynamics:
         Raises:
             InputError: Wrong shape or not finite.
         """
-        try:  # the fast path, as in Robot.tool_pose (one call: the single-call Data)
-            if check:
-                a, b, c, d = q.tolist()  # type: ignore[union-attr]
-                s = a + b + c + d
-                if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
-                    model, data, _ = self._single
-                    return _crba(model, data or self._local.data, q)
-            else:
-                model, data, _ = self._single
+        if not check or _float64_vectors(4, q):  # the fast path, as in Robot.tool_pose
+            model, data, _ = self._single  # (one call: the single-call Data)
+            try:
                 return _crba(model, data or self._local.data, q)
-        except (AttributeError, TypeError, ValueError):
-            pass
+            except (TypeError, ValueError):  # check=False and not a (4,) float array
+                pass
         return self._each(
             lambda data, a: pin.crba(self.model, data, a), (self.nq, self.nq), ("q", q)
         )

@@ -14,6 +14,10 @@
 - :func:`limit_violations`: the joint-limit check, one :class:`JointLimitError` per
   joint outside its limits.
 - :func:`require_finite`: a result is checked finite before anyone sees it.
+- :func:`float64_vectors`: the cheap test of the hot paths (``Robot``'s FK, Jacobian,
+  RNEA, CRBA and the numerical IK): are these finite float64 (n,) arrays? Compiled (a
+  C extension built with the package, ~30 ns) when a C compiler was there at install,
+  else the same rule in Python (~0.15 us); :data:`COMPILED_CHECK` says which.
 """
 
 from __future__ import annotations
@@ -50,6 +54,45 @@ MAX_EFFORT = 1e12
 
 #: The SCARA's joints: three revolute, then the prismatic joint 4.
 SCARA_REVOLUTE = (True, True, True, False)
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _float64_vectors_py(n: int, /, *arrays: object) -> bool:
+    """The rule of :func:`float64_vectors`, in Python (the fallback, and the test's pin).
+
+    Args:
+        n: The length every array must have.
+        *arrays: Anything.
+
+    Returns:
+        True when every array is a ``numpy.ndarray`` (exactly: a subclass is not) of
+        native-endian float64, shape (n,), every value finite; False otherwise.
+
+    Raises:
+        TypeError: n is not an int.
+    """
+    if not isinstance(n, int):
+        raise TypeError("float64_vectors(n, *arrays): n must be an int")
+    for a in arrays:
+        if type(a) is not np.ndarray or a.shape != (n,):
+            return False
+        dtype = a.dtype
+        if dtype.num != _FLOAT64.num or not dtype.isnative:
+            return False
+        for x in a.tolist():
+            if x - x != 0.0:  # NaN for NaN and for either infinity
+                return False
+    return True
+
+
+try:
+    from scara._fastcheck import float64_vectors
+except ImportError:  # built without a C compiler: the same rule in Python
+    float64_vectors = _float64_vectors_py
+
+#: True when :func:`float64_vectors` is the compiled one (``scara._fastcheck``).
+COMPILED_CHECK: bool = float64_vectors is not _float64_vectors_py
 
 
 def as_finite(name: str, value: object, shape: tuple[int, ...]) -> NDArray[np.float64]:

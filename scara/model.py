@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from scara._arrays import as_float_array
 from scara._robot_dynamics import RobotDynamics
+from scara.checks import float64_vectors as _float64_vectors
 from scara.errors import InputError, JointLimitError, ParameterError
 from scara.kinematics.closed_form import ScaraGeometry, scara_geometry
 from scara.params import RobotParams, default_params
@@ -42,7 +43,6 @@ _REFERENCES = {"world_aligned": "base", "local": "tool"}
 CALLS_ARE_ATOMIC: bool = getattr(sys, "_is_gil_enabled", lambda: True)()
 
 # Module-level names for the hot paths (a global lookup instead of two attribute ones).
-_F64 = np.dtype(np.float64)
 _frames_forward_kinematics = pin.framesForwardKinematics
 _compute_frame_jacobian = pin.computeFrameJacobian
 _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
@@ -81,11 +81,12 @@ class Robot(RobotDynamics):
     **Inputs.** Joint arguments are checked (real numbers of the right shape, finite:
     float64, float32, integers and lists are accepted; complex numbers, strings,
     booleans and ragged nesting are refused with an :class:`~scara.errors.InputError`).
-    A native-endian float64 (4,) array takes a fast path: its values as Python floats
-    and one sum, finite only when every value is (about 0.15 us, a third of Pinocchio's
-    call). Other byte orders (which Pinocchio would read as garbage), other dtypes and
+    A native-endian float64 (4,) array of finite values takes a fast path, tested by
+    :func:`scara.checks.float64_vectors` (compiled: ~30 ns, a fifteenth of Pinocchio's
+    call; in Python when the package was built without a C compiler: ~0.15 us). Other
+    byte orders (which Pinocchio would read as garbage), other dtypes, subclasses and
     other shapes take the general path; ``check=False`` (FK, Jacobian, RNEA, CRBA)
-    skips even the fast check.
+    skips even the fast test.
 
     Args:
         params: The robot; None for the report's SCARA (the packaged parameter file).
@@ -193,21 +194,16 @@ class Robot(RobotDynamics):
         Raises:
             InputError: Not real numbers, wrong shape or not finite.
         """
-        try:  # the fast path: a float64 (4,) array of finite values (see the class docstring)
-            if check:
-                a, b, c, d = q.tolist()  # type: ignore[union-attr]
-                s = a + b + c + d  # NaN if any value is NaN or infinite (inf - inf, too)
-                if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
-                    # one call, then the live view of the per-thread Data's tool pose
-                    data, placement = self._local.fk
-                    _frames_forward_kinematics(self.model, data, q)
-                    return placement.homogeneous
-            else:
-                data, placement = self._local.fk
+        # The fast path (see the class docstring): one call, then the live view of the
+        # per-thread Data's tool pose. (4: the SCARA's joints; another nq takes the
+        # general path.)
+        if not check or _float64_vectors(4, q):
+            data, placement = self._local.fk
+            try:
                 _frames_forward_kinematics(self.model, data, q)
                 return placement.homogeneous
-        except (AttributeError, TypeError, ValueError):  # not an array, or not (4,)
-            pass
+            except (TypeError, ValueError):  # check=False and not a (4,) float array
+                pass
         return self.frame_pose(q, self.params.tool_frame)
 
     def frame_pose(self, q: ArrayLike, frame: str) -> NDArray[np.float64]:
@@ -296,22 +292,14 @@ class Robot(RobotDynamics):
             InputError: Not real numbers, wrong shape, not finite, unknown frame.
         """
         if at is None and reference is None and frame == "base":
-            try:  # the fast path, as in tool_pose (one call: the single-call Data)
-                if check:
-                    a, b, c, d = q.tolist()  # type: ignore[union-attr]
-                    s = a + b + c + d
-                    if q.dtype is _F64 and s - s == 0.0:  # type: ignore[union-attr]
-                        model, data, frame_id = self._single
-                        return _compute_frame_jacobian(
-                            model, data or self._local.data, q, frame_id, _LOCAL_WORLD_ALIGNED
-                        )
-                else:
-                    model, data, frame_id = self._single
+            if not check or _float64_vectors(4, q):  # the fast path, as in tool_pose
+                model, data, frame_id = self._single  # (one call: the single-call Data)
+                try:
                     return _compute_frame_jacobian(
                         model, data or self._local.data, q, frame_id, _LOCAL_WORLD_ALIGNED
                     )
-            except (AttributeError, TypeError, ValueError):
-                pass
+                except (TypeError, ValueError):  # check=False and not a (4,) float array
+                    pass
         rf, rows = self._axes(frame, reference)
         frame_id = self._frame_id(at)
         qs = as_float_array("q", q, (self.nq,))

@@ -46,7 +46,7 @@ import numpy as np
 import pinocchio as pin
 
 import scara
-from scara import batch, files
+from scara import batch, checks, files
 from scara.dynamics import lagrange
 from scara.kinematics import numerical_ik
 from scara.kinematics.closed_form import forward_kinematics, pose_from_matrix
@@ -119,6 +119,7 @@ def machine() -> dict[str, Any]:
         "platform": platform.platform(),
         "versions": versions,
         "numba": batch.numba_available(),
+        "compiled_check": checks.COMPILED_CHECK,
     }
 
 

@@ -12,11 +12,10 @@ from typing import Any
 #: Why a target is missed when it is (what limits it), keyed by the start of its name.
 REASONS = {
     "checked Robot": (
-        "the floor of a check in Python: the float64 (4,) array's values by tolist and "
-        "one sum (~0.13 us) with the method call and its argument tests (~0.07 us) take "
-        "the whole 1.5x budget of a 0.45-0.5 us Pinocchio call (Jacobian, CRBA); FK also "
-        "reads the per-thread Data (its call and the read of the pose after it cannot "
-        "share one)"
+        "the method call and its argument tests (~0.07 us) with the input test (~0.03 us "
+        "compiled, ~0.15 us in Python: see the machine line) against a 0.45-0.5 us "
+        "Pinocchio call; FK also reads the per-thread Data (~0.04 us: its call and the "
+        "read of the pose after it cannot share one Data)"
     ),
     "Robot check=False": "the method call and its argument tests alone",
     "one-target numerical IK (pinocchio)": (
@@ -62,7 +61,9 @@ def machine_line(results: dict[str, Any]) -> str:
     return (
         f"machine: {m['cpu']} ({m['nproc']} cores; {caches}); numpy {v['numpy']}, "
         f"pinocchio {v['pinocchio']}, numba {v['numba']}, roboticstoolbox "
-        f"{v['roboticstoolbox']}; medians of {results['repeats']} runs"
+        f"{v['roboticstoolbox']}; Robot's input test "
+        f"{'compiled' if m['compiled_check'] else 'in Python (built without a C compiler)'}"
+        f"; medians of {results['repeats']} runs"
     )
 
 
@@ -253,8 +254,9 @@ much one run moves).
 
 {single}
 
-`Robot` checks every input (a finite float64 (4,) array takes a fast path: its values
-by `tolist` and one sum; lists, other dtypes and batches the general one), so one
+`Robot` checks every input (a finite native float64 (4,) array takes a fast path,
+tested by the compiled `scara.checks.float64_vectors`; lists, other dtypes and batches
+the general one), so one
 `Robot` can be shared by threads: the Jacobian, RNEA and CRBA are one Pinocchio call
 each, which holds the GIL from start to end, and compute in one `Data` kept for such
 calls; FK (`framesForwardKinematics`, then the pose read from a live view of

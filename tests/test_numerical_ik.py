@@ -434,7 +434,7 @@ def test_property_dls_solves_from_anywhere(q1, q2, q3, d4, s1, s2):
     [
         ({"target": [0.3, np.nan, -0.1, 0]}, InputError, "target: must be finite"),
         ({"target": [0.3, 0.1, -0.1]}, InputError, "target: must have shape"),
-        # float64 (4,) arrays take the fast path, whose finiteness check is the kernel's
+        # float64 (4,) arrays take the fast path (scara.checks.float64_vectors)
         ({"target": np.array([0.3, 0.1, np.inf, 0.0])}, InputError, "target: must be finite"),
         ({"target": np.array([np.nan, 0.1, -0.1, 0.0])}, InputError, "target: must be finite"),
         ({"q0": np.array([0, 0, 0, np.nan])}, InputError, "q0: must be finite"),
@@ -463,13 +463,13 @@ def test_property_dls_solves_from_anywhere(q1, q2, q3, d4, s1, s2):
     ],
 )
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_bad_input_is_refused(kwargs, error, words, robot, backend):
+def test_bad_input_is_refused(kwargs, error, words, robot, backend, fast_check):
     args = {"target": [0.3, 0.1, -0.1, 0.0], "q0": [0, 0.5, 0, 0.2], **kwargs}
     with pytest.raises(error, match=words):
         solve(args.pop("target"), args.pop("q0"), robot=robot, backend=backend, **args)
 
 
-def test_fast_path_arrays_are_checked_with_the_other_as_array():
+def test_fast_path_arrays_are_checked_with_the_other_as_array(fast_check):
     # a finite array whose sum overflows is finite: solved, not refused
     result = solve(np.array([0.3, 0.1, -0.1, 0.0]), np.array([1e308, 1e308, 0.0, 0.2]))
     assert np.isfinite(result.q).all() and np.isfinite(result.residuals).all()

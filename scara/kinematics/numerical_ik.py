@@ -77,15 +77,15 @@ Safeguards, the same for every method:
 
 from __future__ import annotations
 
-import math
 import threading
 from functools import cache
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from scara._arrays import as_float_array
+from scara.checks import float64_vectors
 from scara.errors import InputError
 from scara.kinematics._ik_setup import (  # noqa: F401 - the documented constants
     BACKENDS,
@@ -155,19 +155,11 @@ def _backend(backend: object) -> str:
 
 # ------------------------------------------------------------------ inputs
 
-_F64 = np.dtype(np.float64)
-
 
 def _vector4(name: str, value: object) -> NDArray[np.float64]:
     """A finite float64 (4,) array; the common case (one already) checked cheaply."""
-    if (
-        isinstance(value, np.ndarray)
-        and value.__class__ is np.ndarray
-        and value.dtype is _F64
-        and value.shape == (4,)
-        and math.isfinite(sum(value.tolist()))
-    ):
-        return value
+    if float64_vectors(4, value):
+        return value  # type: ignore[return-value]  # an ndarray (the test)
     array = as_float_array(name, value, (4,))
     if array.shape != (4,):
         raise InputError(name, f"must have shape (4,), got {array.shape}")
@@ -176,13 +168,8 @@ def _vector4(name: str, value: object) -> NDArray[np.float64]:
 
 def _target_pose(target: object) -> NDArray[np.float64]:
     """(4,) pose (x, y, z, yaw) of a (4,) pose or a (4, 4) tool pose."""
-    if (
-        type(target) is np.ndarray  # (a subclass takes the general path)
-        and target.dtype is _F64
-        and target.shape == (4,)
-        and math.isfinite(sum(target.tolist()))
-    ):
-        return target
+    if float64_vectors(4, target):  # (a subclass takes the general path)
+        return target  # type: ignore[return-value]  # an ndarray (the test)
     array = as_float_array("target", target, ())
     if array.shape == (4, 4):
         return pose_from_matrix(array)
@@ -315,22 +302,16 @@ def solve(
     o = check_options(method, tol_position, tol_yaw, max_iterations, limits, position_weight)
     compiled = _numba() if backend == "auto" else _backend(backend) == "numba"
     g = None if robot is None else robot.geometry
-    if (  # the common case: float64 (4,) arrays (a subclass takes the general path)
-        type(target) is np.ndarray
-        and type(q0) is np.ndarray
-        and target.dtype is _F64
-        and q0.dtype is _F64
-        and target.shape == (4,)
-        and q0.shape == (4,)
-    ):
-        if compiled:  # (the kernel checks their finiteness)
-            result = _solve_compiled(target, q0, g or default_geometry(), o)
+    if float64_vectors(4, target, q0):  # the common case: finite float64 (4,) arrays
+        t, s = cast("NDArray[np.float64]", target), cast("NDArray[np.float64]", q0)
+        if compiled:
+            result = _solve_compiled(t, s, g or default_geometry(), o)
             if result is not None:
                 return result
         else:
-            pose_t, start_t = tuple(target.tolist()), tuple(q0.tolist())
-            if math.isfinite(sum(pose_t) + sum(start_t)):  # (NaN if any is NaN or inf)
-                return _solve_pinocchio(pose_t, start_t, robot or _default_robot(), o)
+            return _solve_pinocchio(
+                tuple(t.tolist()), tuple(s.tolist()), robot or _default_robot(), o
+            )
     pose = _target_pose(target)  # the general checks (they raise on what the kernel refused)
     start = np.zeros(4) if q0 is None else _vector4("q0", q0)
     if compiled:
