@@ -192,8 +192,9 @@ def main(argv: list[str] | None = None) -> int:
         else platform.processor()
     )
     launcher = own_peak_mb()
+    print(f"machine: {cpu}, {os.cpu_count()} CPUs")
     print(
-        f"{args.rows:,} rows a file; {os.cpu_count()} CPUs, {cpu}; one process a run. "
+        f"{args.rows:,} rows a file; one process a run. "
         f"Baseline (a one-row file): {base_wall:.2f} s, peak RSS {base_rss:.0f} MB "
         f"(this launcher: {launcher:.0f} MB)."
     )

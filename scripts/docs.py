@@ -27,7 +27,13 @@ command a line; an empty line there is an empty line in the transcript). The fla
   and the same first cell, numbers masked), from a quick run. A write run leaves a
   timed block alone while its structure holds, and measures it again in full only
   when it does not, or with ``--remeasure``. The scripts of ``TIMED_SCRIPTS`` are
-  timed without the flag.
+  timed without the flag. A line that starts with ``machine:`` names the machine it
+  ran on: its structure is that it is there.
+- ``measured``: the numbers are computed, not timed, but their last digits depend on the
+  CPU (numpy picks its SIMD code for the machine, so an error of 1.75e-15 on one is
+  1.78e-15 on another): every line is compared with its numbers masked and its blanks
+  collapsed, so a word, a verdict (``pass``) or a line that changes is still stale. A
+  write run leaves such a block alone while it holds.
 
 The commands a transcript may run (``PROGRAMS``): ``scara`` (the command line, run in
 this process through ``scara.cli.main``), ``python`` (this interpreter in a child
@@ -87,7 +93,7 @@ TIMED_SCRIPTS: dict[str, tuple[str, ...]] = {
 }
 
 #: Flags a marker may carry.
-FLAGS = frozenset({"raw", "example", "timing"})
+FLAGS = frozenset({"raw", "example", "timing", "measured"})
 
 #: The environment of every command (and of this process while it runs ``scara``).
 ENVIRONMENT = {"COLUMNS": "100", "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0"}
@@ -133,6 +139,11 @@ class Block:
         first = next((c for c in self.commands if c), "")
         more = " ..." if sum(1 for c in self.commands if c) > 1 else ""
         return f"{self.page}:{self.line}: {first}{more}"
+
+    @property
+    def measured(self) -> bool:
+        """True when the block's numbers may differ in their last digits by machine."""
+        return "measured" in self.flags
 
     @property
     def timed(self) -> bool:
@@ -430,9 +441,17 @@ def structure(lines: Sequence[str]) -> list[tuple[int, str]]:
     """
     shape = []
     for line in lines:
+        if line.startswith("machine:"):
+            shape.append((1, "machine:"))
+            continue
         cells = [c.strip() for c in _CELL_SPLIT.split(line) if c.strip()]
         shape.append((len(cells), _NUMBER.sub("#", cells[0]) if cells else ""))
     return shape
+
+
+def masked(lines: Sequence[str]) -> list[str]:
+    """What a measured block must keep: every line, numbers masked, blanks collapsed."""
+    return [" ".join(_NUMBER.sub("#", line).split()) for line in lines]
 
 
 # ---------------------------------------------------------------------- the run
@@ -470,6 +489,8 @@ def process(
             continue
         if not by_structure and current == fresh:
             continue
+        if block.measured and masked(current) == masked(fresh):
+            continue
         if check:
             stale.append(_describe(block, current, fresh))
             continue
@@ -483,7 +504,7 @@ def process(
 
 
 def _describe(block: Block, current: list[str], fresh: list[str]) -> str:
-    kind = "structure" if block.timed else "text"
+    kind = "structure" if block.timed else "masked text" if block.measured else "text"
     diff = list(difflib.unified_diff(current, fresh, "page", "generated", n=0, lineterm=""))
     shown = "\n".join(f"    {d}" for d in diff[2:14])
     more = "\n    ..." if len(diff) > 14 else ""

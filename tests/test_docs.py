@@ -138,6 +138,40 @@ def test_timing_blocks_compare_structure_not_numbers():
     assert docs.structure(markdown) == docs.structure([m.replace("0.674", "0.7") for m in markdown])
 
 
+def test_machine_lines_are_part_of_the_structure_whatever_the_machine():
+    page = ["machine: Intel(R) Xeon(R) Processor, 2 CPUs", "case  wall s", "fk    8.69"]
+    other = ["machine: AMD EPYC, 2 CPUs", "case  wall s", "fk    9.1"]
+    assert docs.structure(other) == docs.structure(page)
+    assert docs.structure(page[1:]) != docs.structure(page)  # the line must be there
+
+
+def test_measured_blocks_compare_the_text_around_the_numbers():
+    page = [
+        "check        max error   tolerance  result",
+        "IK round trip  1.75e-15   <= 1e-12   pass",
+        "FK             9.9e-16    <= 1e-12   pass",
+    ]
+    other = [
+        page[0],
+        page[1].replace("1.75e-15", "1.78e-15"),
+        page[2].replace("9.9e-16", "1.1e-15"),
+    ]
+    assert docs.masked(other) == docs.masked(page)
+    for changed in (
+        [*page[:2], page[2].replace("pass", "FAIL")],
+        [page[0], page[1].replace("round trip", "round-trip"), page[2]],
+        page[:2],
+        [*page, "J              3e-16      <= 1e-12   pass"],
+    ):
+        assert docs.masked(changed) != docs.masked(page), changed
+
+
+def test_the_verify_table_is_a_measured_block():
+    page = ROOT / "docs" / "verification.md"
+    (block,) = [b for b in docs.parse_page(page.read_text(encoding="utf-8"), "v") if b.measured]
+    assert block.commands == ["scara verify"]
+
+
 RANDOM_TABLE = (
     "<!-- docs.py timing: python -c \"import random; print('a  ', random.random()); "
     "print('b  ', random.random())\" -->\n<!-- /docs.py -->\n"
