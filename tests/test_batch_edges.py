@@ -179,6 +179,54 @@ def test_bad_inputs_are_refused_by_every_kernel(backend, bad, words):
             call(bad)
 
 
+def _first_bad_row_oracle(q: np.ndarray, col: int, bound: float) -> int:
+    bad = ~np.isfinite(q).all(axis=1) | (np.abs(q[:, col]) > bound)
+    return int(np.flatnonzero(bad)[0]) if bad.any() else -1
+
+
+def test_the_compiled_input_check_finds_the_first_bad_row():
+    """nk.first_bad_row (the compiled kernels' input check) against numpy's isfinite and
+    abs on 400 seeded arrays of 1 to 3,000 rows with 0 to 3 bad values anywhere: NaN,
+    either infinity, a d4 one ulp beyond the bound (the bound itself and -bound pass)."""
+    rng = np.random.default_rng(2612)
+    bound = 1e6
+    beyond = [np.nan, np.inf, -np.inf, np.nextafter(bound, np.inf), -np.nextafter(bound, np.inf)]
+    found = 0
+    for _ in range(400):
+        n = int(rng.integers(1, 3001))
+        q = random_q(rng, n)
+        q[rng.integers(0, n, 2), 3] = rng.choice([bound, -bound])  # on the bound: fine
+        for _ in range(int(rng.integers(0, 4))):
+            row, col = int(rng.integers(0, n)), int(rng.integers(0, 4))
+            value = beyond[int(rng.integers(0, len(beyond)))]
+            q[row, 3 if value in beyond[3:] else col] = value
+        expected = _first_bad_row_oracle(q, 3, bound)
+        assert nk.first_bad_row(q, 3, bound) == expected
+        found += expected >= 0
+    assert 200 < found < 400  # both outcomes are exercised
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_refused_rows_leave_the_callers_out_untouched(backend):
+    """Every row is checked before any is written: a bad last row, an error, out as it was."""
+    q = random_q(np.random.default_rng(96), 5000)
+    for row, col, value, words in (
+        (4999, 1, np.nan, "finite; row 4999"),
+        (4000, 3, 2e6, r"at index \(4000, 3\) exceeds the bound"),
+    ):
+        bad = q.copy()
+        bad[row, col] = value
+        for call, shape in (
+            (lambda v, out: batch.fk(v, out=out, backend=backend), (5000, 4, 4)),
+            (lambda v, out: batch.jacobian(v, "base", out=out, backend=backend), (5000, 6, 4)),
+            (lambda v, out: batch.jacobian(v, "task", out=out, backend=backend), (5000, 4, 4)),
+        ):
+            out = np.full(shape, 7.0)
+            with pytest.raises(InputError, match=words):
+                call(bad, out)
+            assert (out == 7.0).all()
+
+
 @pytest.mark.parametrize("chunk", [0, -5, 2.5, "7", None, True])
 def test_chunk_must_be_a_positive_integer(chunk):
     """(A non-positive chunk used to return the uninitialised output.)"""

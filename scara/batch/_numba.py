@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 _TWO_PI = 2.0 * math.pi
@@ -86,22 +87,70 @@ def _fma_typer(typingctx: Any, a: Any, b: Any, c: Any) -> Any:  # pragma: no cov
 _fma: Any = intrinsic(_fma_typer)
 
 
+def _bits_typer(typingctx: Any, x: Any) -> Any:  # pragma: no cover - compiled
+    """The IEEE 754 bits of a double as an int64 (LLVM's ``bitcast``; no conversion)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+_bits: Any = intrinsic(_bits_typer)
+
+
+def _store4_typer(
+    typingctx: Any, array: Any, index: Any, a: Any, b: Any, c: Any, d: Any
+) -> Any:  # pragma: no cover - compiled
+    """array[index : index + 4] = a, b, c, d as one vector store (a 1-D float64 array).
+
+    The compiler writes a row of scalars as one store each; a 4 x 4 pose is then 16
+    stores, more than the sines and cosines take. Nothing is checked: the caller keeps
+    index + 4 <= len(array). Any alignment.
+    """
+    if not (isinstance(array, types.Array) and array.ndim == 1 and array.dtype == types.float64):
+        return None
+    sig = types.void(array, types.intp, types.float64, types.float64, types.float64, types.float64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(
+            context, builder, aryty, ary, [args[1]], wraparound=False, boundscheck=False
+        )
+        vector = ir.VectorType(ir.DoubleType(), 4)
+        v = ir.Constant(vector, ir.Undefined)
+        for k in range(4):
+            v = builder.insert_element(v, args[2 + k], ir.IntType(32)(k))
+        builder.store(v, builder.bitcast(ptr, vector.as_pointer())).align = 8
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+_store4: Any = intrinsic(_store4_typer)
+
+
 @njit(inline="always", fastmath=_FAST)
 def sincos(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     """(sin x, cos x) for |x| <= FAST_TRIG_LIMIT, branch-free (module docstring).
 
     k = round(x 2/pi); r = x - k pi/2 by three fused multiply-adds: x - k _PIO2_1 is
     exact (both are multiples of x's or _PIO2_1's last place and the difference is
-    below 1), each of the next two rounds once, relative to r itself.
+    below 1), each of the next two rounds once, relative to r itself. The quadrant
+    k mod 4 is read from the bits of t = 1.5 2^52 + k, whose mantissa holds 2^51 + k
+    (a float-to-integer conversion would not vectorise: AVX2 has none for int64).
     """
-    k = _fma(x, _TWO_OVER_PI, _ROUND) - _ROUND
+    t = _fma(x, _TWO_OVER_PI, _ROUND)
+    k = t - _ROUND
     r = _fma(-k, _PIO2_3, _fma(-k, _PIO2_2, _fma(-k, _PIO2_1, x)))
     z = r * r
     p = _fma(z, _fma(z, _fma(z, _fma(z, _S17, _S15), _S13), _S11), _S9)
     sin_r = _fma(r * z, _fma(z, _fma(z, _fma(z, p, _S7), _S5), _S3), r)
     p = _fma(z, _fma(z, _fma(z, _C16, _C14), _C12), _C10)
     cos_r = _fma(z * z, _fma(z, _fma(z, _fma(z, p, _C8), _C6), _C4), _fma(-0.5, z, 1.0))
-    quadrant = np.int64(k) & 3
+    quadrant = _bits(t) & 3
     odd = (quadrant & 1) == 1
     s = cos_r if odd else sin_r
     c = sin_r if odd else cos_r
@@ -132,6 +181,43 @@ def sincos_array(x: np.ndarray, s: np.ndarray, c: np.ndarray) -> None:  # pragma
 #: Rows per block: the angles' sines and cosines of a block are computed in one
 #: vectorised loop into small buffers (a few kB, in L1), then the rows are written.
 BLOCK = 1024
+#: Rows per block of FK and the Jacobians, whose rows are mostly stores: a block this
+#: small keeps the memory writing the last block's rows while the next one's sines and
+#: cosines are computed (with 1024 rows the two alternate and add up; 16 measured
+#: fastest at 10^6 rows; 48 and 32 angles, whole vectors).
+ROW_BLOCK = 16
+
+#: The exponent field of a double: all ones for infinities and NaN.
+_EXPONENT = 0x7FF0000000000000
+#: Rows per block of :func:`first_bad_row`.
+_CHECK_BLOCK = 512
+
+
+@njit(cache=True, nogil=True)
+def first_bad_row(q: np.ndarray, col: int, bound: float) -> int:  # pragma: no cover - compiled
+    """The first row of q holding NaN or infinity or |q[row, col]| > bound, else -1.
+
+    q is C-contiguous (N, w). The batch kernels' input check in one pass (numpy's
+    isfinite and the column's max and min are three): a block's exponent fields are
+    tested in one vectorised loop, and only a block that fails is searched for its row.
+    """
+    n, w = q.shape
+    flat = q.reshape(n * w)
+    for start in range(0, n, _CHECK_BLOCK):
+        stop = min(n, start + _CHECK_BLOCK)
+        bad = False
+        for k in range(start * w, stop * w):
+            bad |= (_bits(flat[k]) & _EXPONENT) == _EXPONENT
+        for i in range(start, stop):
+            bad |= abs(q[i, col]) > bound
+        if bad:
+            for i in range(start, stop):
+                for k in range(w):
+                    if not math.isfinite(q[i, k]):
+                        return i
+                if abs(q[i, col]) > bound:
+                    return i
+    return -1
 
 
 @njit(cache=True, nogil=True)
@@ -147,13 +233,15 @@ def fk(q: np.ndarray, c: np.ndarray, out: np.ndarray) -> None:  # pragma: no cov
 
     c = (a1, a2, h, theta1 offset, theta2 offset, theta3 offset, theta4, d4 offset).
     t1 = q1 + o1, t2 = q2 + o2 and t3 = q3 + o3 - theta4: t12 = t1 + t2 and the yaw
-    psi = t12 + t3 by angle addition.
+    psi = t12 + t3 by angle addition. Each row of T is one vector store.
     """
     a1, a2, h, o1, o2, o3, t4, d4off = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
-    a, s, cs = np.empty(3 * BLOCK), np.empty(3 * BLOCK), np.empty(3 * BLOCK)
+    a = np.empty(3 * ROW_BLOCK)
+    s, cs = np.empty(3 * ROW_BLOCK), np.empty(3 * ROW_BLOCK)
     n = q.shape[0]
-    for start in range(0, n, BLOCK):
-        m = min(BLOCK, n - start)
+    flat = out.reshape(16 * n)
+    for start in range(0, n, ROW_BLOCK):
+        m = min(ROW_BLOCK, n - start)
         for j in range(m):
             a[3 * j] = q[start + j, 0] + o1
             a[3 * j + 1] = q[start + j, 1] + o2
@@ -164,12 +252,11 @@ def fk(q: np.ndarray, c: np.ndarray, out: np.ndarray) -> None:  # pragma: no cov
             c1, c2, c3 = cs[3 * j], cs[3 * j + 1], cs[3 * j + 2]
             c12, s12 = c1 * c2 - s1 * s2, s1 * c2 + c1 * s2
             cp, sp = c12 * c3 - s12 * s3, s12 * c3 + c12 * s3
-            T = out[start + j]
-            T[0, 0], T[0, 1], T[0, 2], T[0, 3] = cp, sp, 0.0, a1 * c1 + a2 * c12
-            T[1, 0], T[1, 1], T[1, 2], T[1, 3] = sp, -cp, 0.0, a1 * s1 + a2 * s12
-            T[2, 0], T[2, 1], T[2, 2] = 0.0, 0.0, -1.0
-            T[2, 3] = h - (q[start + j, 3] + d4off)
-            T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
+            b = 16 * (start + j)
+            _store4(flat, b, cp, sp, 0.0, a1 * c1 + a2 * c12)
+            _store4(flat, b + 4, sp, -cp, 0.0, a1 * s1 + a2 * s12)
+            _store4(flat, b + 8, 0.0, 0.0, -1.0, h - (q[start + j, 3] + d4off))
+            _store4(flat, b + 12, 0.0, 0.0, 0.0, 1.0)
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
@@ -182,16 +269,19 @@ def jacobian(
     1: J_tool (6, 4), :func:`~scara.kinematics.jacobian.tool_jacobian`; 2: J_task
     (4, 4), rows x, y, z, yaw, :func:`~scara.kinematics.jacobian.task_jacobian`. c as
     for :func:`fk`. J_base and J_task need t1 and t2 (t12 by angle addition); J_tool
-    needs beta = psi - t12 = t3 and alpha = psi - t1 = t2 + t3.
+    needs beta = psi - t12 = t3 and alpha = psi - t1 = t2 + t3. Each row of J (zeros
+    included) is one vector store.
     """
     a1, a2, o1, o2, o3, t4 = c[0], c[1], c[3], c[4], c[5], c[6]
-    yaw_row = 3 if kind == 2 else 5
-    a, s, cs = np.empty(2 * BLOCK), np.empty(2 * BLOCK), np.empty(2 * BLOCK)
+    a = np.empty(2 * ROW_BLOCK)
+    s, cs = np.empty(2 * ROW_BLOCK), np.empty(2 * ROW_BLOCK)
     n = q.shape[0]
-    flat = out.reshape(-1)
     width = out.shape[1] * out.shape[2]
-    for start in range(0, n, BLOCK):
-        m = min(BLOCK, n - start)
+    flat = out.reshape(width * n)
+    z_rate = 1.0 if kind == 1 else -1.0  # dz/dd4: -1 in base axes, +1 in the tool's (down)
+    yaw_rate = -1.0 if kind == 1 else 1.0
+    for start in range(0, n, ROW_BLOCK):
+        m = min(ROW_BLOCK, n - start)
         for j in range(m):
             if kind == 1:
                 a[2 * j] = q[start + j, 1] + o2
@@ -200,26 +290,26 @@ def jacobian(
                 a[2 * j] = q[start + j, 0] + o1
                 a[2 * j + 1] = q[start + j, 1] + o2
         _sincos_block(a, s, cs, 2 * m)
-        flat[start * width : (start + m) * width] = 0.0
         for j in range(m):
             sa, sb, ca, cb = s[2 * j], s[2 * j + 1], cs[2 * j], cs[2 * j + 1]
-            J = out[start + j]
             if kind == 1:  # a = t2, b = t3: beta = t3, alpha = t2 + t3
                 s_alpha, c_alpha = sa * cb + ca * sb, ca * cb - sa * sb
-                J[0, 0] = a1 * s_alpha + a2 * sb
-                J[1, 0] = -(a1 * c_alpha + a2 * cb)
-                J[0, 1] = a2 * sb
-                J[1, 1] = -a2 * cb
-                J[2, 3] = 1.0
-                J[5, 0] = J[5, 1] = J[5, 2] = -1.0
+                j00, j01 = a1 * s_alpha + a2 * sb, a2 * sb
+                j10, j11 = -(a1 * c_alpha + a2 * cb), -a2 * cb
             else:  # a = t1, b = t2: t12 = t1 + t2
                 s12, c12 = sa * cb + ca * sb, ca * cb - sa * sb
-                J[0, 0] = -a1 * sa - a2 * s12
-                J[1, 0] = a1 * ca + a2 * c12
-                J[0, 1] = -a2 * s12
-                J[1, 1] = a2 * c12
-                J[2, 3] = -1.0
-                J[yaw_row, 0] = J[yaw_row, 1] = J[yaw_row, 2] = 1.0
+                j00, j01 = -a1 * sa - a2 * s12, -a2 * s12
+                j10, j11 = a1 * ca + a2 * c12, a2 * c12
+            b = width * (start + j)
+            _store4(flat, b, j00, j01, 0.0, 0.0)
+            _store4(flat, b + 4, j10, j11, 0.0, 0.0)
+            _store4(flat, b + 8, 0.0, 0.0, 0.0, z_rate)
+            if kind == 2:  # the yaw row
+                _store4(flat, b + 12, yaw_rate, yaw_rate, yaw_rate, 0.0)
+            else:  # the rotation rows: x and y zero, z the yaw's
+                _store4(flat, b + 12, 0.0, 0.0, 0.0, 0.0)
+                _store4(flat, b + 16, 0.0, 0.0, 0.0, 0.0)
+                _store4(flat, b + 20, yaw_rate, yaw_rate, yaw_rate, 0.0)
 
 
 @njit(cache=True, nogil=True)

@@ -146,6 +146,27 @@ def _check_d4(q: NDArray[np.float64]) -> None:
         check_bound("q", q, MAX_LENGTH, "m", where=_PRISMATIC)
 
 
+def _joint_rows(value: ArrayLike, compiled: bool) -> NDArray[np.float64]:
+    """The joint values as C-contiguous float64 (N, 4) rows, finite, |d4| <= MAX_LENGTH.
+
+    With the compiled backend one compiled pass (:func:`scara.batch._numba.first_bad_row`)
+    checks both; only when it finds a bad row do the general checks run, to raise
+    their error naming it.
+
+    Raises:
+        InputError: Not real numbers, the wrong shape, not finite, or |d4| too large.
+    """
+    if compiled:
+        from scara.batch import _numba as nk
+
+        q = as_float_array("q", value, (4,), rows=True, finite=False)
+        if nk.first_bad_row(q, 3, MAX_LENGTH) < 0:
+            return q
+    q = _rows("q", value, (4,))  # (raises for the row the compiled check found)
+    _check_d4(q)
+    return q
+
+
 def fk(
     q: ArrayLike,
     geometry: ScaraGeometry | None = None,
@@ -171,11 +192,11 @@ def fk(
     """
     g = geometry or default_geometry()
     chunk = _chunk(chunk)
+    compiled = resolve_backend(backend) == "numba"
     given = q
-    q = _rows("q", q, (4,))
-    _check_d4(q)
+    q = _joint_rows(q, compiled)
     T = _output("T_base_tool", out, (len(q), 4, 4), (q, given))
-    if resolve_backend(backend) == "numba":
+    if compiled:
         from scara.batch import _numba as nk
 
         nk.fk(q, _fk_constants(g), T)
@@ -321,11 +342,11 @@ def jacobian(
     code, rows, reference = _JACOBIANS[frame]
     g = geometry or default_geometry()
     chunk = _chunk(chunk)
+    compiled = resolve_backend(backend) == "numba"
     given = q
-    q = _rows("q", q, (4,))
-    _check_d4(q)
+    q = _joint_rows(q, compiled)
     J = _output(f"J_{frame}", out, (len(q), rows, 4), (q, given))
-    if resolve_backend(backend) == "numba":
+    if compiled:
         from scara.batch import _numba as nk
 
         nk.jacobian(q, _fk_constants(g), code, J)
