@@ -33,9 +33,10 @@ REASONS = {
         "vectorised libm; the simple change, one atan2 fewer, is made) for 74 bytes written"
     ),
     "batch inverse dynamics vs the write bound": (
-        "a row reads 96 bytes (q, dq, ddq, and again for their finiteness checks) to write "
-        "32: the reads bound it, about 3x the write bound alone; plus ~150 flops a row "
-        "(its sines and cosines are the fast ones already)"
+        "a row reads 96 bytes (q, dq, ddq: once for the compiled finiteness check, once to "
+        "compute) and the 32 it writes once more for theirs: the reads bound it, several "
+        "times the write bound alone; plus ~150 flops a row (its sines and cosines are "
+        "the fast ones already)"
     ),
     "linear in N": (
         "the larger size no longer fits the caches the smaller one does, so a kernel near "

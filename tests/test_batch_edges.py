@@ -210,21 +210,38 @@ def test_the_compiled_input_check_finds_the_first_bad_row():
 def test_refused_rows_leave_the_callers_out_untouched(backend):
     """Every row is checked before any is written: a bad last row, an error, out as it was."""
     q = random_q(np.random.default_rng(96), 5000)
-    for row, col, value, words in (
-        (4999, 1, np.nan, "finite; row 4999"),
-        (4000, 3, 2e6, r"at index \(4000, 3\) exceeds the bound"),
+    joints = {  # the calls whose bad argument is joint values (|d4| is bounded)
+        "fk": (lambda v, out: batch.fk(v, out=out, backend=backend), (5000, 4, 4)),
+        "J_base": (
+            lambda v, out: batch.jacobian(v, "base", out=out, backend=backend),
+            (5000, 6, 4),
+        ),
+        "J_task": (
+            lambda v, out: batch.jacobian(v, "task", out=out, backend=backend),
+            (5000, 4, 4),
+        ),
+        "tau(q)": (
+            lambda v, out: batch.inverse_dynamics(v, q, q, out=out, backend=backend),
+            (5000, 4),
+        ),
+    }
+    others = {
+        "tau(ddq)": (
+            lambda v, out: batch.inverse_dynamics(q, q, v, out=out, backend=backend),
+            (5000, 4),
+        )
+    }
+    for row, col, value, words, calls in (
+        (4999, 1, np.nan, "finite; row 4999", {**joints, **others}),
+        (4000, 3, 2e6, r"at index \(4000, 3\) exceeds the bound", joints),
     ):
         bad = q.copy()
         bad[row, col] = value
-        for call, shape in (
-            (lambda v, out: batch.fk(v, out=out, backend=backend), (5000, 4, 4)),
-            (lambda v, out: batch.jacobian(v, "base", out=out, backend=backend), (5000, 6, 4)),
-            (lambda v, out: batch.jacobian(v, "task", out=out, backend=backend), (5000, 4, 4)),
-        ):
+        for name, (call, shape) in calls.items():
             out = np.full(shape, 7.0)
             with pytest.raises(InputError, match=words):
                 call(bad, out)
-            assert (out == 7.0).all()
+            assert (out == 7.0).all(), name
 
 
 @pytest.mark.parametrize("chunk", [0, -5, 2.5, "7", None, True])

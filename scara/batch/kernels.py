@@ -146,12 +146,14 @@ def _check_d4(q: NDArray[np.float64]) -> None:
         check_bound("q", q, MAX_LENGTH, "m", where=_PRISMATIC)
 
 
-def _joint_rows(value: ArrayLike, compiled: bool) -> NDArray[np.float64]:
-    """The joint values as C-contiguous float64 (N, 4) rows, finite, |d4| <= MAX_LENGTH.
+def _finite_rows(
+    name: str, value: ArrayLike, compiled: bool, joints: bool = False
+) -> NDArray[np.float64]:
+    """C-contiguous float64 (N, 4) rows, finite; with ``joints``, also |d4| <= MAX_LENGTH.
 
     With the compiled backend one compiled pass (:func:`scara.batch._numba.first_bad_row`)
-    checks both; only when it finds a bad row do the general checks run, to raise
-    their error naming it.
+    checks them; only when it finds a bad row do the general checks run, to raise their
+    error naming it.
 
     Raises:
         InputError: Not real numbers, the wrong shape, not finite, or |d4| too large.
@@ -159,12 +161,13 @@ def _joint_rows(value: ArrayLike, compiled: bool) -> NDArray[np.float64]:
     if compiled:
         from scara.batch import _numba as nk
 
-        q = as_float_array("q", value, (4,), rows=True, finite=False)
-        if nk.first_bad_row(q, 3, MAX_LENGTH) < 0:
-            return q
-    q = _rows("q", value, (4,))  # (raises for the row the compiled check found)
-    _check_d4(q)
-    return q
+        rows = as_float_array(name, value, (4,), rows=True, finite=False)
+        if nk.first_bad_row(rows, 3, MAX_LENGTH if joints else math.inf) < 0:
+            return rows
+    rows = _rows(name, value, (4,))  # (raises for the row the compiled check found)
+    if joints:
+        _check_d4(rows)
+    return rows
 
 
 def fk(
@@ -194,7 +197,7 @@ def fk(
     chunk = _chunk(chunk)
     compiled = resolve_backend(backend) == "numba"
     given = q
-    q = _joint_rows(q, compiled)
+    q = _finite_rows("q", q, compiled, joints=True)
     T = _output("T_base_tool", out, (len(q), 4, 4), (q, given))
     if compiled:
         from scara.batch import _numba as nk
@@ -266,13 +269,14 @@ def ik(
     """
     g = geometry or default_geometry()
     chunk = _chunk(chunk)
-    pose = _rows("pose", pose, (4,))
+    compiled = resolve_backend(backend) == "numba"
+    pose = _finite_rows("pose", pose, compiled)
     n = len(pose)
     q = np.empty((n, 2, 4))
     reachable = np.empty(n, dtype=bool)
     singular = np.empty(n, dtype=bool)
     within = np.empty((n, 2, 4), dtype=bool)
-    if resolve_backend(backend) == "numba":
+    if compiled:
         from scara.batch import _numba as nk
 
         lo, hi = (-math.inf, math.inf) if d4_range is None else d4_range
@@ -344,7 +348,7 @@ def jacobian(
     chunk = _chunk(chunk)
     compiled = resolve_backend(backend) == "numba"
     given = q
-    q = _joint_rows(q, compiled)
+    q = _finite_rows("q", q, compiled, joints=True)
     J = _output(f"J_{frame}", out, (len(q), rows, 4), (q, given))
     if compiled:
         from scara.batch import _numba as nk
@@ -396,20 +400,22 @@ def inverse_dynamics(
         else lagrange.default_dynamics_params()
     )
     chunk = _chunk(chunk)
+    compiled = resolve_backend(backend) == "numba"
     given = (q, dq, ddq)
-    q = _rows("q", q, (4,))
-    _check_d4(q)
-    dq = _rows("dq", dq, (4,))
-    ddq = _rows("ddq", ddq, (4,))
+    q = _finite_rows("q", q, compiled, joints=True)
+    dq = _finite_rows("dq", dq, compiled)
+    ddq = _finite_rows("ddq", ddq, compiled)
     if not len(q) == len(dq) == len(ddq):
         raise InputError(
             "dq", f"q, dq and ddq must have the same rows, got {len(q)}, {len(dq)}, {len(ddq)}"
         )
     tau = _output("tau", out, (len(q), 4), (q, dq, ddq, *given))
-    if resolve_backend(backend) == "numba":
+    if compiled:
         from scara.batch import _numba as nk
 
         nk.inverse_dynamics(q, dq, ddq, _dynamics_constants(p), tau)
+        if nk.first_bad_row(tau, 0, math.inf) < 0:  # (the usual case, in one pass)
+            return tau
     else:
 
         def compute(s: slice) -> None:
