@@ -244,7 +244,10 @@ much one run moves).
   vectorises: numba from the package index has no vectorised libm, and a libm call costs
   about ten times a row's other arithmetic. It is within 2 ulp of libm over the whole
   reduction range (|x| <= 1.6e6 rad, libm beyond); a row needs the sines and cosines of
-  three angles at most, their sums by angle addition.
+  three angles at most, their sums by angle addition. FK and the Jacobians work in
+  blocks of 16 rows (so the memory writes one block while the next one's sines are
+  computed) and write each row of T or J as one vector store; every batch kernel
+  checks its inputs (finite, |d4| bounded) in one compiled pass before it writes a row.
 - One-target numerical IK is compared with roboticstoolbox-python's C++ `ets().ik_LM`
   (mask [1, 1, 1, 0, 0, 1], tol 1e-16, that is |e| < 1.4e-8) on the same reachable
   targets from the same starts (+-0.5 rad, +-50 mm), scara's tolerances set to the same
@@ -257,12 +260,11 @@ much one run moves).
 
 `Robot` checks every input (a finite native float64 (4,) array takes a fast path,
 tested by the compiled `scara.checks.float64_vectors`; lists, other dtypes and batches
-the general one), so one
-`Robot` can be shared by threads: the Jacobian, RNEA and CRBA are one Pinocchio call
-each, which holds the GIL from start to end, and compute in one `Data` kept for such
-calls; FK (`framesForwardKinematics`, then the pose read from a live view of
-`data.oMf`, also the raw column's calls) computes in the calling thread's own `Data`,
-whose lookup costs the attribute read above, cheaper than a lock.
+the general one), so one `Robot` can be shared by threads: the Jacobian, RNEA and CRBA
+are one Pinocchio call each, which holds the GIL from start to end, and compute in one
+`Data` kept for such calls; FK (`framesForwardKinematics`, then the pose read from a
+live view of `data.oMf`, also the raw column's calls) computes in the calling thread's
+own `Data`, whose lookup costs the attribute read above, cheaper than a lock.
 
 ## Batches against the write bound and a Pinocchio loop
 
