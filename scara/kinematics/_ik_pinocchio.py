@@ -14,7 +14,8 @@ Keep them in step when either changes.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import struct
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -26,18 +27,28 @@ if TYPE_CHECKING:
     from scara.model import Robot
 
 Vector = tuple[float, float, float, float]
-Rows = tuple[list[float], list[float], list[float], list[float]]
+#: Four rows of four floats: the evaluator's are tuples, a weighted or reduced copy lists.
+Rows = tuple[Sequence[float], Sequence[float], Sequence[float], Sequence[float]]
 #: (q) -> (e4, J_task rows): the task residual and Jacobian (rows x, y, z, yaw) at q.
 Evaluator = Callable[[Vector], tuple[Vector, Rows]]
 
 CONVERGED, MAX_ITERATIONS, STALLED, _RUNNING = 0, 1, 2, -1
 _PI = math.pi
+_MINUS_PI = -math.pi  # (a constant: -_PI in a test would negate, a new float, each time)
 _TWO_PI = 2.0 * math.pi
 _THREE_PI = 3.0 * math.pi
-_array = np.array
 _frame_jacobian = pin.computeFrameJacobian
-_xyz_quaternion = pin.SE3ToXYZQUAT  # (x, y, z, qx, qy, qz, qw): one conversion, not 16
+#: (x, y, z, qx, qy, qz, qw) as a tuple of floats: one conversion, not 16 (the same
+#: Eigen quaternion as ``SE3ToXYZQUAT``'s array, without the array and its tolist).
+_xyz_quaternion = pin.SE3ToXYZQUATtuple
 _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
+#: Writes q (4 floats) into the solve's float64 (4,) array, which Pinocchio reads in
+#: place: cheaper than a new array a call.
+_pack_q: Callable[..., None] = struct.Struct("4d").pack_into
+#: The 16 floats of J_base's rows x, y, z and omega_z from its (6, 4) float64 array in C
+#: order (its omega_x, omega_y rows, 64 bytes, skipped), read straight from the buffer:
+#: cheaper than ``tolist``'s nested lists. (A buffer not in C order raises; none is.)
+_task_rows = struct.Struct("12d64x4d").unpack
 #: The Jacobi SVD's orthogonality threshold and sweep cap (as compiled).
 _JACOBI_EPS = 1e-15
 _JACOBI_SWEEPS = 30
@@ -45,16 +56,16 @@ _JACOBI_SWEEPS = 30
 
 def wrap(a: float) -> float:
     """Into (-pi, pi]: unchanged inside, one 2 pi within 3 pi, else by fmod (as compiled)."""
-    if -_PI < a <= _PI:
+    if _MINUS_PI < a <= _PI:
         return a
     if _PI < a <= _THREE_PI:
         w = a - _TWO_PI
-    elif -_THREE_PI < a <= -_PI:
+    elif -_THREE_PI < a <= _MINUS_PI:
         w = a + _TWO_PI
     else:
         w = _PI - (_PI - a) % _TWO_PI
-        return _PI if w <= -_PI else w
-    if w <= -_PI:
+        return _PI if w <= _MINUS_PI else w
+    if w <= _MINUS_PI:
         return _PI
     return min(w, _PI)
 
@@ -66,23 +77,46 @@ def pinocchio_target(robot: Robot, pose: Vector) -> Evaluator:
     updates the frame's placement), in the calling thread's ``Data``. The task rows
     are J_base's x, y, z and omega_z rows; its omega_x, omega_y rows are zero (the
     joint axes are vertical), as are those of the orientation residual of a SCARA
-    pose, so the task system is the whole 6-row one. (A closure: its names are
-    cells, not attributes, in the solve's innermost call.)
+    pose, so the task system is the whole 6-row one.
+
+    The evaluator's constants are default arguments: fast locals in the solve's
+    innermost call, neither attributes nor closure cells (a cell costs its making and
+    freeing every solve, and an indirection every use). It is called with q alone.
     """
-    model, frame = robot.model, robot.tool_frame_id
     data, placement = robot._local.fk  # the calling thread's Data, a live view of its tool pose
     # (computeFrameJacobian is computeJointJacobians then updateFramePlacement, as its
     # documentation says: it leaves the frame's pose in data.oMf, which the view reads)
     px, py, pz, yaw = pose
-    atan2 = math.atan2
+    q_array = np.empty(4)  # this solve's own: each call writes q into it, then Pinocchio reads it
 
-    def evaluate(q: Vector) -> tuple[Vector, Rows]:
+    def evaluate(
+        q: Vector,
+        model: pin.Model = robot.model,
+        data: pin.Data = data,
+        frame: int = robot.tool_frame_id,
+        placement: pin.SE3 = placement,
+        px: float = px,
+        py: float = py,
+        pz: float = pz,
+        yaw: float = yaw,
+        q_array: np.ndarray = q_array,
+        atan2: Callable[[float, float], float] = math.atan2,
+    ) -> tuple[Vector, Rows]:
         """(e4, J_task rows) at q."""
-        J = _frame_jacobian(model, data, _array(q), frame, _LOCAL_WORLD_ALIGNED).tolist()
-        x, y, z, qx, qy, qz, qw = _xyz_quaternion(placement).tolist()
+        _pack_q(q_array, 0, q[0], q[1], q[2], q[3])  # (cheaper than *q's new tuple)
+        # J_base's rows x (a), y (b), z (c) and omega_z (w)
+        a0, a1, a2, a3, b0, b1, b2, b3, c0, c1, c2, c3, w0, w1, w2, w3 = _task_rows(
+            _frame_jacobian(model, data, q_array, frame, _LOCAL_WORLD_ALIGNED)
+        )
+        x, y, z, qx, qy, qz, qw = _xyz_quaternion(placement)
         # the yaw atan2(R[1, 0], R[0, 0]), R's two entries written with the quaternion
         d = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)) - yaw
-        return (x - px, y - py, z - pz, d if -_PI < d <= _PI else wrap(d)), (J[0], J[1], J[2], J[5])
+        return (x - px, y - py, z - pz, d if _MINUS_PI < d <= _PI else wrap(d)), (
+            (a0, a1, a2, a3),
+            (b0, b1, b2, b3),
+            (c0, c1, c2, c3),
+            (w0, w1, w2, w3),
+        )
 
     return evaluate
 
@@ -282,13 +316,16 @@ def iterate(
     the compiled kernel records). Written for the interpreter: the Setup unpacked into
     locals at once (a NamedTuple field costs an attribute lookup a use), the damped
     step, its gain ratio, the wrap and the clamp inlined where the common case needs no
-    call; the operations and their order are the compiled loop's.
+    call; the operations and their order are the compiled loop's. Left out are only
+    operations whose result is known to be the same bits: a clamp that cannot bind, the
+    test for a held revolute joint where none can be held, and |ea|^2, computed once
+    per residual (by the gain ratio, which needs it at q_new too).
     """
     (
         offset2,
         (l0, l1, l2, l3),
         (u0, u1, u2, u3),
-        _,  # bounded (in _step)
+        (b0, b1, b2, _),  # which joints _step may hold at a limit (d4 always)
         tol_p,
         tol_y,
         cap,
@@ -310,23 +347,46 @@ def iterate(
     ) = s
     weighted = wt != 1.0  # x * 1.0 is x: unweighted, the compiled products are no-ops
     sqrt, sin = math.sqrt, math.sin
+    # Revolute ranges that hold all of (-pi, pi], the report's: without the narrow shift
+    # the wrap leaves every angle inside them (or NaN), so their clamp changes nothing and
+    # is skipped (the compiled loop's min and max return the same bits); d4's is not.
+    clamp_revolute = clamp and (narrow or max(l0, l1, l2) > _MINUS_PI or min(u0, u1, u2) < _PI)
+    # A revolute joint _step may hold (a bounded one)? If not, only d4 at a limit sends the
+    # damped step there (else _step would take the same step: it holds no joint).
+    held_revolute = b0 or b1 or b2
 
-    def project(a0: float, a1: float, a2: float, a3: float) -> Vector:
-        if not -_PI < a0 <= _PI:
+    def project(  # (the box and the flags as default arguments: fast locals, no cells)
+        a0: float,
+        a1: float,
+        a2: float,
+        a3: float,
+        l0: float = l0,
+        l1: float = l1,
+        l2: float = l2,
+        l3: float = l3,
+        u0: float = u0,
+        u1: float = u1,
+        u2: float = u2,
+        u3: float = u3,
+        narrow: bool = narrow,
+        clamp_revolute: bool = clamp_revolute,
+        clamp: bool = clamp,
+    ) -> Vector:
+        """(a0, a1, a2, a3) wrapped, shifted into narrow limits and clamped, as set up."""
+        if not _MINUS_PI < a0 <= _PI:
             a0 = wrap(a0)
-        if not -_PI < a1 <= _PI:
+        if not _MINUS_PI < a1 <= _PI:
             a1 = wrap(a1)
-        if not -_PI < a2 <= _PI:
+        if not _MINUS_PI < a2 <= _PI:
             a2 = wrap(a2)
         if narrow:
             a0, a1, a2 = _shift(a0, l0, u0), _shift(a1, l1, u1), _shift(a2, l2, u2)
-        if clamp:  # min(max(a, lower), upper), spelled out
-            return (
-                l0 if a0 < l0 else (u0 if a0 > u0 else a0),
-                l1 if a1 < l1 else (u1 if a1 > u1 else a1),
-                l2 if a2 < l2 else (u2 if a2 > u2 else a2),
-                l3 if a3 < l3 else (u3 if a3 > u3 else a3),
-            )
+        if clamp_revolute:  # min(max(a, lower), upper), spelled out
+            a0 = l0 if a0 < l0 else (u0 if a0 > u0 else a0)
+            a1 = l1 if a1 < l1 else (u1 if a1 > u1 else a1)
+            a2 = l2 if a2 < l2 else (u2 if a2 > u2 else a2)
+        if clamp:
+            a3 = l3 if a3 < l3 else (u3 if a3 > u3 else a3)
         return (a0, a1, a2, a3)
 
     history: list[Vector] = []
@@ -338,35 +398,48 @@ def iterate(
         CONVERGED if sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= tol_p and abs(e3) <= tol_y else _RUNNING
     )
     its = falls = escs = 0
+    # |ea|^2 at q, ea the weighted residual (x * 1.0 is x: unweighted, the same bits): the
+    # damped step's cost. Its gain ratio computes the same at q_new, the same operations on
+    # the same numbers, which an accepted step carries over instead of computing it again.
+    w0, w1, w2 = e0 * wt, e1 * wt, e2 * wt
+    cost = w0 * w0 + w1 * w1 + w2 * w2 + e3 * e3
     while status == _RUNNING and its < cap:
         if weighted:
             ea = (e4[0] * wt, e4[1] * wt, e4[2] * wt, e4[3] * 1.0)
-            Ja = ([v * wt for v in J4[0]], [v * wt for v in J4[1]], [v * wt for v in J4[2]], J4[3])
+            Ja: Rows = (
+                [v * wt for v in J4[0]],
+                [v * wt for v in J4[1]],
+                [v * wt for v in J4[2]],
+                J4[3],
+            )
         else:
             ea, Ja = e4, J4
-        t2 = q[1] + offset2
+        q0_, q1_, q2_, q3_ = q
+        t2 = q1_ + offset2
         singular = abs(sin(t2)) < singular_tol
         if method == 2:  # damped least squares, inlined up to a joint held at its limit
-            a0, a1, a2, a3 = ea
-            lam = mu * sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3)
+            lam = mu * sqrt(cost)
             h, g = _damped4(Ja, ea, lam)
-            if clamp:  # a joint at a limit may be held there: _step decides
-                q0_, q1_, q2_, q3_ = q
-                if not (l0 < q0_ < u0 and l1 < q1_ < u1 and l2 < q2_ < u2 and l3 < q3_ < u3):
-                    # (the same h and g, then a held joint dropped; a damped step: g is set)
-                    h, g, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # type: ignore[assignment]
+            # a joint at a limit may be held there: _step decides
+            if clamp and (
+                not l3 < q3_ < u3
+                or (held_revolute and not (l0 < q0_ < u0 and l1 < q1_ < u1 and l2 < q2_ < u2))
+            ):
+                # (the same h and g, then a held joint dropped; a damped step: g is set)
+                h, g, Ja, _ = _step(s, singular, mu, q, ea, Ja)  # type: ignore[assignment]
         elif method == 0 and not singular:
             x = _solve4(Ja, ea)
             h = (-x[0], -x[1], -x[2], -x[3])
         else:
             h, _, Ja, fell = _step(s, singular, mu, q, ea, Ja)
             falls += fell
-        q_new = project(q[0] + h[0], q[1] + h[1], q[2] + h[2], q[3] + h[3])
+        h0, h1, h2, h3 = h
+        q_new = project(q0_ + h0, q1_ + h1, q2_ + h2, q3_ + h3)
         stuck = (  # the largest joint step <= stall (each difference computed when needed)
-            abs(d if -_PI < (d := q_new[0] - q[0]) <= _PI else wrap(d)) <= stall
-            and abs(d if -_PI < (d := q_new[1] - q[1]) <= _PI else wrap(d)) <= stall
-            and abs(d if -_PI < (d := q_new[2] - q[2]) <= _PI else wrap(d)) <= stall
-            and abs(q_new[3] - q[3]) <= stall
+            abs(d if _MINUS_PI < (d := q_new[0] - q0_) <= _PI else wrap(d)) <= stall
+            and abs(d if _MINUS_PI < (d := q_new[1] - q1_) <= _PI else wrap(d)) <= stall
+            and abs(d if _MINUS_PI < (d := q_new[2] - q2_) <= _PI else wrap(d)) <= stall
+            and abs(q_new[3] - q3_) <= stall
         )
         escape = False
         if singular and escs < max_escapes:  # a singular stationary point?
@@ -379,15 +452,13 @@ def iterate(
             escape = stuck or sqrt(gradient) <= stationary_rtol * scale
         if escape:  # theta2 towards +pi/2, theta3 back by as much: the yaw stays
             move = escape_move if math.cos(t2) >= 0.0 else -escape_move
-            q_new = project(q[0], q[1] + move, q[2] - move, q[3])
+            q_new = project(q0_, q1_ + move, q2_ - move, q3_)
             stuck = False
             escs += 1
         its += 1
         e4n, J4n = evaluate(q_new)
         accept = True
-        if method == 2:  # the gain ratio rho of the damped step (as compiled; a0..a3 = ea)
-            cost = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3
-            h0, h1, h2, h3 = h
+        if method == 2:  # the gain ratio rho of the damped step (as compiled)
             g0, g1, g2, g3 = g
             predicted = (  # cost - |ea + Ja h|^2, which (Ja^T Ja + lam I) h = -g makes this
                 h0 * (lam * h0 - g0)
@@ -398,7 +469,8 @@ def iterate(
             v0, v1, v2, v3 = e4n
             if weighted:
                 v0, v1, v2 = v0 * wt, v1 * wt, v2 * wt
-            actual = cost - (v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3)
+            cost_new = v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3  # |ea|^2 at q_new
+            actual = cost - cost_new
             rho = actual / predicted if predicted > 0.0 else -math.inf
             accept = rho > accept_above or escape
             if rho > 0.75:
@@ -409,6 +481,8 @@ def iterate(
         stalled = stuck and not escape
         if accept and not stalled:
             q, e4, J4 = q_new, e4n, J4n
+            if method == 2:
+                cost = cost_new
             e0, e1, e2, e3 = e4
             history.append(e4)
             if sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= tol_p and abs(e3) <= tol_y:
