@@ -239,10 +239,10 @@ much one run moves).
   type of its output (`ndarray.fill`), measured in the same run next to the kernel:
   bytes of output per row over the write bandwidth the machine gives at that size. A
   kernel cannot beat it; "/ bound" is how far from it a kernel is.
-- The compiled kernels compute sines and cosines with a branch-free polynomial (range
-  reduction by pi/2 with fused multiply-adds, Taylor terms to r^17), which the compiler
-  vectorises: numba from the package index has no vectorised libm, and a libm call costs
-  about ten times a row's other arithmetic. It is within 2 ulp of libm over the whole
+- The compiled kernels compute sines and cosines with branch-free polynomials (range
+  reduction by pi/2 with fused multiply-adds, near-minimax polynomials to r^13 and
+  r^14), which the compiler vectorises: numba from the package index has no vectorised
+  libm, and a libm call costs about ten times a row's other arithmetic. It is within 2 ulp of libm over the whole
   reduction range (|x| <= 1.6e6 rad, libm beyond); a row needs the sines and cosines of
   three angles at most, their sums by angle addition. FK and the Jacobians work in
   blocks of 16 rows (so the memory writes one block while the next one's sines are

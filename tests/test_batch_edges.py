@@ -41,6 +41,36 @@ def test_the_split_of_half_pi():
     assert nk._PIO2_3 == float(PI_60 / 2 - parts[0] - parts[1])
 
 
+def test_the_polynomials_are_the_chebyshev_fits():
+    """The kernel's coefficients are mpmath.chebyfit's at 60 digits, rounded to doubles:
+    P(z) = (sin r - r) / r^3 and Q(z) = (cos r - 1 + z/2) / z^2 on z = r^2 in
+    [0, (pi/4)^2]; each within its stated error of its function there, and close to
+    the Taylor coefficients (-1/3!, 1/5!, ...; 1/4!, -1/6!, ...) they refine."""
+    import mpmath
+
+    with mpmath.workdps(60):
+        top = (mpmath.pi / 4) ** 2
+
+        def p(z):
+            r = mpmath.sqrt(z)
+            return (mpmath.sin(r) - r) / (z * r) if z else mpmath.mpf(-1) / 6
+
+        def q(z):
+            r = mpmath.sqrt(z)
+            return (mpmath.cos(r) - 1 + z / 2) / (z * z) if z else mpmath.mpf(1) / 24
+
+        for f, ours, bound, first, sign in (
+            (p, (nk._S3, nk._S5, nk._S7, nk._S9, nk._S11, nk._S13), 3e-17, 3, -1),
+            (q, (nk._C4, nk._C6, nk._C8, nk._C10, nk._C12, nk._C14), 2e-18, 4, 1),
+        ):
+            fit, error = mpmath.chebyfit(f, [0, top], 6, error=True)
+            assert tuple(float(c) for c in fit[::-1]) == ours
+            assert error < bound
+            for k, c in enumerate(ours):
+                taylor = sign * (-1) ** k / math.factorial(first + 2 * k)
+                assert abs(c - taylor) < 0.02 * abs(taylor)  # (the last moves most)
+
+
 def test_sincos_is_within_its_ulp_bound_of_libm():
     """Over 4 million inputs: uniform in a few turns and up to the reduction limit,
     log-uniform magnitudes from 1e-300, and every double next to k pi/2 for 250,000 k

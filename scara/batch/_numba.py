@@ -14,8 +14,12 @@ compiler vectorises:
    split into three doubles and the products k pi/2 taken by fused multiply-adds
    (LLVM's ``llvm.fma``), so r is accurate to about an ulp of itself even where x is
    next to a multiple of pi/2.
-2. Taylor polynomials of sin r (to r^17) and cos r (to r^16) on |r| <= pi/4: the
-   first omitted terms are below 1e-19, far under an ulp.
+2. Polynomials in z = r^2 on |r| <= pi/4: sin r = r + r^3 P(z), cos r = 1 - z/2 +
+   z^2 Q(z), P and Q of degree 5, near-minimax: each interpolates its function at the
+   Chebyshev nodes of [0, (pi/4)^2] (``mpmath.chebyfit`` at 60 digits; the test suite
+   computes them again and compares), rounded to doubles. Their errors, 2e-17 for P
+   and 1e-18 for Q, add at most 0.13 ulp to a result (Taylor polynomials as accurate
+   would need two terms more for the sine and one for the cosine).
 3. The quadrant k mod 4 picks sin r or cos r and the sign, by selects (no branch).
 
 Against libm, over the whole reduction range |x| <= :data:`FAST_TRIG_LIMIT`
@@ -55,16 +59,25 @@ FAST_TRIG_LIMIT = 2.0**20 * (math.pi / 2.0)
 SINCOS_ULP = 2.0
 
 
-def _taylor(first: int, last: int, sign: float) -> tuple[float, ...]:
-    """Taylor terms of a sine or cosine: sign (-1)^j / n! for n = first + 2 j <= last."""
-    return tuple(
-        sign * (-1.0) ** ((n - first) // 2) / math.factorial(n) for n in range(first, last + 1, 2)
-    )
-
-
-# sin r = r + r^3 (S3 + z S5 + ...), cos r = 1 - z/2 + z^2 (C4 + z C6 + ...), z = r^2
-_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = _taylor(3, 17, -1.0)
-_C4, _C6, _C8, _C10, _C12, _C14, _C16 = _taylor(4, 16, 1.0)
+#: P(z) = (sin r - r) / r^3 and Q(z) = (cos r - 1 + z/2) / z^2, z = r^2: the
+#: coefficients of z^0 ... z^5 (module docstring; they are nearly the Taylor ones,
+#: -1/3!, 1/5!, ... and 1/4!, -1/6!, ...).
+_S3, _S5, _S7, _S9, _S11, _S13 = (
+    -0.16666666666666666,
+    0.008333333333330948,
+    -0.00019841269836758574,
+    2.755731610255244e-06,
+    -2.5051131845003624e-08,
+    1.5918129294866608e-10,
+)
+_C4, _C6, _C8, _C10, _C12, _C14 = (
+    0.041666666666666664,
+    -0.0013888888888887398,
+    2.480158729876569e-05,
+    -2.7557317271729793e-07,
+    2.08761462684032e-09,
+    -1.1382632425521717e-11,
+)
 
 _FAST = {"contract"}  # the compiler may fuse a * b + c (the polynomials' sums)
 
@@ -146,10 +159,10 @@ def sincos(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     k = t - _ROUND
     r = _fma(-k, _PIO2_3, _fma(-k, _PIO2_2, _fma(-k, _PIO2_1, x)))
     z = r * r
-    p = _fma(z, _fma(z, _fma(z, _fma(z, _S17, _S15), _S13), _S11), _S9)
-    sin_r = _fma(r * z, _fma(z, _fma(z, _fma(z, p, _S7), _S5), _S3), r)
-    p = _fma(z, _fma(z, _fma(z, _C16, _C14), _C12), _C10)
-    cos_r = _fma(z * z, _fma(z, _fma(z, _fma(z, p, _C8), _C6), _C4), _fma(-0.5, z, 1.0))
+    p = _fma(z, _fma(z, _fma(z, _fma(z, _fma(z, _S13, _S11), _S9), _S7), _S5), _S3)
+    sin_r = _fma(r * z, p, r)
+    p = _fma(z, _fma(z, _fma(z, _fma(z, _fma(z, _C14, _C12), _C10), _C8), _C6), _C4)
+    cos_r = _fma(z * z, p, _fma(-0.5, z, 1.0))
     quadrant = _bits(t) & 3
     odd = (quadrant & 1) == 1
     s = cos_r if odd else sin_r
