@@ -155,9 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     worst = max(p["median_ms"] for p in events)
     worst_cpu = max(p["cpu_median_ms"] for p in events)
     verdict = "under" if worst < TARGET_MS else "OVER"
-    print(
-        f"slowest event median {worst:.3f} ms wall ({worst_cpu:.3f} ms CPU): {verdict} the "
-        f"{TARGET_MS:g} ms target"
+    print(  # (the verdict in a cell of its own: a measurement, as the numbers are)
+        f"slowest event median {worst:.3f} ms wall ({worst_cpu:.3f} ms CPU)  "
+        f"{verdict} the {TARGET_MS:g} ms target"
     )
     if problems:
         print(f"bench_teach: error: {problems} events were refused", file=sys.stderr)
