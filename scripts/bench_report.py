@@ -242,12 +242,13 @@ much one run moves).
 - The compiled kernels compute sines and cosines with branch-free polynomials (range
   reduction by pi/2 with fused multiply-adds, near-minimax polynomials to r^13 and
   r^14), which the compiler vectorises: numba from the package index has no vectorised
-  libm, and a libm call costs about ten times a row's other arithmetic. It is within 2 ulp of libm over the whole
-  reduction range (|x| <= 1.6e6 rad, libm beyond); a row needs the sines and cosines of
-  three angles at most, their sums by angle addition. FK and the Jacobians work in
-  blocks of 16 rows (so the memory writes one block while the next one's sines are
-  computed) and write each row of T or J as one vector store; every batch kernel
-  checks its inputs (finite, |d4| bounded) in one compiled pass before it writes a row.
+  libm, and a libm call costs about ten times a row's other arithmetic. They are within
+  2 ulp of libm over the whole reduction range (|x| <= 1.6e6 rad, libm beyond); a row
+  needs the sines and cosines of three angles at most, their sums by angle addition.
+  FK and the Jacobians work in blocks of 16 rows (so the memory writes one block while
+  the next one's sines are computed) and write each row of T or J as one vector store;
+  every batch kernel checks its inputs (finite, |d4| bounded) in one compiled pass
+  before it writes a row.
 - One-target numerical IK is compared with roboticstoolbox-python's C++ `ets().ik_LM`
   (mask [1, 1, 1, 0, 0, 1], tol 1e-16, that is |e| < 1.4e-8) on the same reachable
   targets from the same starts (+-0.5 rad, +-50 mm), scara's tolerances set to the same

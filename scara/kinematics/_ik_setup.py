@@ -137,6 +137,12 @@ _checked: dict[tuple[Any, ...], Options] = {}
 _CHECKED_MAX = 64
 
 
+#: The last call's six arguments and their Options: the same six objects again (a solve
+#: in a loop) skip the key and the look-up. Kept only when all six are of immutable
+#: builtin types, so the same objects have the same values (replaced whole: atomic).
+_last: tuple[Any, ...] = (object(),) * 6 + (None,)
+
+
 def check_options(
     method: object,
     tol_position: object,
@@ -146,6 +152,17 @@ def check_options(
     position_weight: object,
 ) -> Options:
     """The options checked (InputError on a bad one), once per distinct combination."""
+    global _last
+    last = _last
+    if (
+        method is last[0]
+        and tol_position is last[1]
+        and tol_yaw is last[2]
+        and max_iterations is last[3]
+        and limits is last[4]
+        and position_weight is last[5]
+    ):
+        return last[6]
     key = (
         method,
         tol_position,
@@ -173,6 +190,15 @@ def check_options(
         if len(_checked) >= _CHECKED_MAX:
             _checked.clear()
         _checked[key] = options
+    if (  # (a float or str subclass, a numpy scalar: checked by value, not kept here)
+        type(tol_position) is float
+        and type(tol_yaw) is float
+        and type(position_weight) is float
+        and type(max_iterations) is int
+        and type(method) is str
+        and type(limits) is str
+    ):
+        _last = (method, tol_position, tol_yaw, max_iterations, limits, position_weight, options)
     return options
 
 

@@ -266,37 +266,6 @@ def _solve_pinocchio(
     return result
 
 
-#: The last solve's six option arguments and their Options (after a sentinel that no
-#: caller passes): the same six objects again skip check_options' key and look-up.
-#: Kept only when all six are of immutable builtin types, so the same objects have the
-#: same values (a tuple, replaced whole, as ``_last``).
-_NO_OPTION = object()
-_last_options: tuple[Any, ...] = (_NO_OPTION,) * 6 + (None,)
-
-
-def _options(
-    method: object,
-    tol_position: object,
-    tol_yaw: object,
-    max_iterations: object,
-    limits: object,
-    position_weight: object,
-) -> Options:
-    """check_options, its answer kept for the next solve with the same six objects."""
-    global _last_options
-    o = check_options(method, tol_position, tol_yaw, max_iterations, limits, position_weight)
-    if (  # (a float or str subclass, a numpy scalar or array: not kept, checked every call)
-        type(tol_position) is float
-        and type(tol_yaw) is float
-        and type(position_weight) is float
-        and type(max_iterations) is int
-        and type(method) is str
-        and type(limits) is str
-    ):
-        _last_options = (method, tol_position, tol_yaw, max_iterations, limits, position_weight, o)
-    return o
-
-
 def solve(
     target: ArrayLike,
     q0: ArrayLike | None = None,
@@ -341,18 +310,7 @@ def solve(
         OrientationError: A (4, 4) target whose tool z axis is not straight down.
         BackendError: An unknown backend, or numba asked for and not installed.
     """
-    last = _last_options  # the common case: the previous call's options (compared as objects)
-    if (
-        method is last[0]
-        and tol_position is last[1]
-        and tol_yaw is last[2]
-        and max_iterations is last[3]
-        and limits is last[4]
-        and position_weight is last[5]
-    ):
-        o = last[6]
-    else:
-        o = _options(method, tol_position, tol_yaw, max_iterations, limits, position_weight)
+    o = check_options(method, tol_position, tol_yaw, max_iterations, limits, position_weight)
     compiled = _numba() if backend == "auto" else _backend(backend) == "numba"
     g = None if robot is None else robot.geometry
     if float64_vectors(4, target, q0):  # the common case: finite float64 (4,) arrays
