@@ -237,33 +237,22 @@ def _solve_compiled(
 
 
 _pinocchio: Any = None  # scara.kinematics._ik_pinocchio, imported on first use (Pinocchio)
-#: The last Pinocchio solve's (options, geometry, Setup): the next solve with the same two
-#: objects skips python_setup's look-up (a tuple, replaced whole, as ``_last``).
-_last_python: tuple[Any, ...] = (None, None, None)
 
 
 def _solve_pinocchio(
     pose: tuple[float, ...], start: tuple[float, ...], robot: Robot, o: Options
 ) -> NumericalIKResult:
     """The Python-float solve of a finite (4,) pose from a finite (4,) start (tuples)."""
-    global _pinocchio, _last_python
+    global _pinocchio
     if _pinocchio is None:
         from scara.kinematics import _ik_pinocchio
 
         _pinocchio = _ik_pinocchio
     g = robot.geometry
-    last = _last_python
-    if last[0] is not o or last[1] is not g:
-        last = _last_python = (o, g, python_setup(g, o))
     q, status, iterations, fallbacks, escapes, history = _pinocchio.iterate(
-        _pinocchio.pinocchio_target(robot, pose), start, last[2]
+        _pinocchio.pinocchio_target(robot, pose), start, python_setup(g, o)
     )
-    result = _new(PythonIKResult)  # PythonIKResult._of, spelled out for speed
-    d = result.__dict__
-    d["success"] = status == 0
-    d["geometry"] = g
-    d["_raw"] = (q, status, iterations, fallbacks, escapes, history, start, pose, o, g)
-    return result
+    return PythonIKResult._of(q, status, iterations, fallbacks, escapes, history, start, pose, o, g)
 
 
 def solve(
