@@ -34,6 +34,7 @@ _FLOAT64 = np.dtype(np.float64)
 _SHAPE4 = (4,)
 _isfinite = math.isfinite
 _crba = pin.crba
+_aba = pin.aba
 
 
 class RobotDynamics:
@@ -239,7 +240,30 @@ class RobotDynamics:
 
         Raises:
             InputError: Wrong shape, batch shapes that differ, or not finite.
+
+        The fast path (three float64 (nq,) arrays, as a simulation's integrator passes
+        them) checks only ddq finite, as :meth:`inverse_dynamics` does with tau: ABA's
+        every acceleration depends on the inputs through products, sums and the joint
+        inertias' divisions, with no branch on the values, so a NaN or an infinity in
+        any input leaves some ddq not finite (the suite checks it for every entry); the
+        general path then says which input.
         """
+        if _float64_arrays4(q, dq, tau):  # the fast path (see Robot)
+            model, data, _ = self._single  # (one call: the single-call Data)
+            drives = self.drives
+            try:
+                ddq = _aba(
+                    model,
+                    data or self._local.data,
+                    q,
+                    dq,
+                    tau if drives is None else tau - drives.friction_torque(dq),
+                )
+                a0, a1, a2, a3 = ddq.tolist()
+                if _isfinite(a0 + a1 + a2 + a3):
+                    return ddq
+            except (TypeError, ValueError):
+                pass
         return self._each(
             lambda data, a, b, c: pin.aba(self.model, data, a, b, c - self._friction(b)),
             (self.nq,),

@@ -86,6 +86,11 @@ def test_unchecked_calls_equal_the_checked_ones(robot):
         # the fast path and the general (list, batch) path agree
         np.testing.assert_array_equal(robot.tool_pose(list(q)), robot.tool_pose(q))
         np.testing.assert_array_equal(robot.mass_matrix(q[None])[0], robot.mass_matrix(q))
+        tau = rng.uniform(-50, 50, 4)
+        np.testing.assert_array_equal(
+            robot.forward_dynamics(list(q), list(dq), list(tau)),
+            robot.forward_dynamics(q, dq, tau),
+        )
 
 
 def test_pinocchio_crba_returns_the_full_symmetric_matrix(robot):
@@ -132,6 +137,9 @@ def test_the_fast_path_refuses_a_non_finite_value_in_any_joint(robot):
         "rnea q": lambda q: robot.inverse_dynamics(q, z, z),
         "rnea dq": lambda q: robot.inverse_dynamics(z + 0.2, q, z),
         "rnea ddq": lambda q: robot.inverse_dynamics(z + 0.2, z, q),
+        "aba q": lambda q: robot.forward_dynamics(q, z, z),
+        "aba dq": lambda q: robot.forward_dynamics(z + 0.2, q, z),
+        "aba tau": lambda q: robot.forward_dynamics(z + 0.2, z, q),
     }
     for name, call in calls.items():
         for k in range(4):
@@ -165,6 +173,38 @@ def test_a_non_finite_input_of_rnea_makes_every_torque_non_finite(drives):
                     assert not np.isfinite(raw).all(), (name, k, bad)
                     with pytest.raises(InputError, match=rf"^{name}: must be finite") as info:
                         robot.inverse_dynamics(*s)
+                    assert info.value.name == name
+
+
+@pytest.mark.parametrize("drives", [False, True])
+def test_a_non_finite_input_of_aba_makes_some_acceleration_non_finite(drives):
+    """What the ABA fast path's single check of ddq rests on: Pinocchio's ABA (of tau
+    minus the drives' friction, with their armature) turns a NaN or an infinity in any
+    entry of q, dq or tau into accelerations that are not all finite, at random states;
+    the checked call then raises InputError naming that argument. And the fast path's
+    answer is the general path's, bit for bit, at the finite states."""
+    robot = Robot(drives=drives)
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        state = [rng.uniform(-2.0, 2.0, 4), rng.uniform(-2.0, 2.0, 4), rng.uniform(-60, 60, 4)]
+        state[0][3] = rng.uniform(0.11, 0.29)  # [m] joint 4 within its stroke
+        general = robot.forward_dynamics(*(a[None] for a in state))[0]
+        np.testing.assert_array_equal(robot.forward_dynamics(*state), general)
+        for arg, name in enumerate(("q", "dq", "tau")):
+            for k in range(4):
+                for bad in (np.nan, np.inf, -np.inf):
+                    s = [a.copy() for a in state]
+                    s[arg][k] = bad
+                    with np.errstate(all="ignore"):
+                        friction = (
+                            0.0 if robot.drives is None else robot.drives.friction_torque(s[1])
+                        )
+                        raw = pin.aba(
+                            robot.model, robot.model.createData(), s[0], s[1], s[2] - friction
+                        )
+                    assert not np.isfinite(raw).all(), (name, k, bad)
+                    with pytest.raises(InputError, match=rf"^{name}: must be finite") as info:
+                        robot.forward_dynamics(*s)
                     assert info.value.name == name
 
 

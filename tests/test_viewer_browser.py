@@ -1,21 +1,25 @@
 """The viewer in a real browser: what a person sees in headless Chromium.
 
-Each page is rendered by :func:`scara.viz.browser.screenshot` (Debian's ``chromium``,
-SwiftShader software WebGL, every network request refused) and the PNG is read back
-with Pillow. The checks find the report's Figure 1 colours of link 1 (purple) and link 2
-(yellow) twice: saturated (the solid arm) and pale (the ghost). Then, independently of
-the picture, each branch's elbow is computed by the closed-form IK and projected through
-the viewer's camera (position, field of view, window size): the solid colour must be at
-the solid branch's elbow and the pale one at the ghost's. A page without the ghost, and
-an empty one, fail the same checks.
+The module's pages are drawn in one headless Chromium (Debian's ``chromium`` under its
+``chromedriver``, :func:`scara.viz.live_browser.chromium_driver`: the flags of
+:func:`scara.viz.browser.screenshot`, SwiftShader software WebGL, every other host
+refused), photographed once each has stopped changing, and the PNG is read back with
+Pillow; scripts/screenshot.py renders with ``chromium --screenshot``
+(:func:`scara.viz.browser.screenshot`), and the two ways draw one scene alike. The
+checks find the report's Figure 1 colours of link 1 (purple) and link 2 (yellow) twice:
+saturated (the solid arm) and pale (the ghost). Then, independently of the picture, each
+branch's elbow is computed by the closed-form IK and projected through the viewer's
+camera (position, field of view, window size): the solid colour must be at the solid
+branch's elbow and the pale one at the ghost's. A page without the ghost, and an empty
+one, fail the same checks.
 
 The README's picture (docs/img/scara_view.png, by scripts/screenshot.py) is current when
 a fresh render has the same inputs (docs/img/scara_view.json) and the same 3D view
 (tests/pictures.py): every pixel but meshcat's controls button, the page's one piece of
 HTML text, drawn in the machine's font.
 
-No skip: without chromium these tests fail, saying how to install it (`make test` and
-`.ci/run` install it with apt-get when it is missing).
+No skip: without chromium or chromedriver these tests fail, saying how to install them
+(`make test` and `.ci/run` install both with apt-get when missing).
 """
 
 from __future__ import annotations
@@ -38,7 +42,8 @@ from test_viewer import free_port
 from scara.errors import ViewerError
 from scara.kinematics.closed_form import default_geometry, inverse_kinematics
 from scara.viz import meshcat_viewer
-from scara.viz.browser import INSTALL_HINT, find_chromium, screenshot
+from scara.viz.browser import INSTALL_HINT, find_chromium
+from scara.viz.live_browser import chromium_driver, find_chromedriver, still_picture
 
 #: On one xdist worker, whole: the pages are rendered once for the module (its fixture).
 pytestmark = pytest.mark.xdist_group("viewer_browser")
@@ -80,6 +85,9 @@ DIFFERENT_PAGE_DIFF = 3.0
 #: meshcat's controls button ("Open Controls", black, at the top right): dat.GUI's
 #: DEFAULT_WIDTH by the height its close button's CSS gives it (meshcat's bundled viewer).
 CONTROLS_PX = (245, 20)  # [px] width, height
+#: Still pictures of the live page at most: the scene comes over the websocket once the
+#: page has connected, within a second or two; a bound for a hang, not an expectation.
+LIVE_PICTURES = 20
 
 
 # ------------------------------------------------------------------ the checker
@@ -183,7 +191,33 @@ def chromium():
 
 
 @pytest.fixture(scope="module")
-def rendered(chromium, tmp_path_factory):
+def browser(chromium):
+    """One browser for the module's pages: started once (about 2 core-seconds), a page
+    then costs about half of a ``chromium --screenshot`` run, which starts a browser and
+    sets up its software WebGL for each picture (measured 2.5 against 5.5 core-s)."""
+    try:
+        find_chromedriver()
+    except ViewerError as e:
+        pytest.fail(f"{e}. The browser tests are not optional.")
+    with chromium_driver(SIZE) as driver:
+        yield driver
+
+
+def photograph(driver, page, png):
+    """Open ``page`` (a file or a URL), save its PNG once it stopped changing, and leave
+    it for a blank page: meshcat redraws its scene every frame, which would keep the
+    browser busy while the tests read the picture."""
+    text = str(page)
+    driver.get(text if "://" in text else Path(text).resolve().as_uri())
+    try:
+        Path(png).write_bytes(still_picture(driver))
+    finally:
+        driver.get("about:blank")
+    return Path(png)
+
+
+@pytest.fixture(scope="module")
+def rendered(browser, tmp_path_factory):
     """The PNG of each page, rendered once for the module."""
     out = tmp_path_factory.mktemp("browser")
     pages = {
@@ -195,20 +229,21 @@ def rendered(chromium, tmp_path_factory):
     pngs = {}
     for name, scene in pages.items():
         html = meshcat_viewer.write_html(scene, out / f"{name}.html")
-        pngs[name] = screenshot(html, out / f"{name}.png", size=SIZE)
+        pngs[name] = photograph(browser, html, out / f"{name}.png")
     # The viewer with nothing drawn: meshcat's static page of an empty scene.
     with meshcat_viewer.MeshcatServer(port=0) as server:
         (out / "empty.html").write_text(server.visualizer().static_html(), encoding="utf-8")
-    pngs["empty"] = screenshot(out / "empty.html", out / "empty.png", size=SIZE)
+    pngs["empty"] = photograph(browser, out / "empty.html", out / "empty.png")
     return pngs
 
 
 @pytest.fixture(scope="module")
-def target_pictures(chromium, tmp_path_factory):
+def target_pictures(browser, tmp_path_factory):
     """The issue's target, x = 300, y = 200, z = -100 mm, yaw = 0.5 rad, drawn twice:
-    the static page `scara view 300 200 -100 0.5 --html out.html` writes, rendered here,
-    and the README's picture as scripts/screenshot.py makes it (its own page and render).
-    Two renders of one scene: their pictures must agree (test_data1_and_data2_...)."""
+    the static page `scara view 300 200 -100 0.5 --html out.html` writes, photographed
+    here, and the README's picture as scripts/screenshot.py makes it (its own page and
+    its own ``chromium --screenshot`` run). Two renders of one scene: their pictures must
+    agree (test_data1_and_data2_look_different)."""
     out = tmp_path_factory.mktemp("target")
     exe = Path(sys.executable).parent / "scara"
     subprocess.run(
@@ -217,7 +252,7 @@ def target_pictures(chromium, tmp_path_factory):
         check=True,
         capture_output=True,
     )
-    cli = screenshot(out / "out.html", out / "out.png", size=SIZE)
+    cli = photograph(browser, out / "out.html", out / "out.png")
     script = out / "scara_view.png"
     run_python(ROOT / "scripts" / "screenshot.py", "--out", script, check=True)
     return {"cli": cli, "script": script}
@@ -269,8 +304,9 @@ def test_the_static_page_of_a_target_shows_two_arms(target_pictures):
     assert two_arm_problems(target_pictures["cli"], ISSUE_TARGET) == []
 
 
-def test_live_server_page_shows_two_arms(chromium, tmp_path):
-    """The live viewer: the scene arrives over meshcat's websocket."""
+def test_live_server_page_shows_two_arms(browser, tmp_path):
+    """The live viewer: the scene arrives over meshcat's websocket, after the page has
+    loaded (a still page without it is photographed again, a bounded number of times)."""
     port = free_port()
     stop, log = threading.Event(), io.StringIO()
     worker = threading.Thread(
@@ -279,14 +315,18 @@ def test_live_server_page_shows_two_arms(chromium, tmp_path):
         kwargs={"port": port, "open_browser": False, "stop": stop, "out": log},
     )
     worker.start()
+    png = tmp_path / "live.png"
     try:
         deadline = time.monotonic() + 60
         while "meshcat viewer at" not in log.getvalue() and time.monotonic() < deadline:
             time.sleep(0.05)
-        png = screenshot(
-            f"http://127.0.0.1:{port}/static/", tmp_path / "live.png", size=SIZE, offline=False
-        )
+        browser.get(f"http://127.0.0.1:{port}/static/")
+        for _ in range(LIVE_PICTURES):
+            png.write_bytes(still_picture(browser))
+            if not two_arm_problems(png, ISSUE_TARGET):
+                break
     finally:
+        browser.get("about:blank")
         stop.set()
         worker.join(timeout=30)
     assert two_arm_problems(png, ISSUE_TARGET) == []

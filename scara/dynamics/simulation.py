@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from scara.checks import MAX_SAMPLES, as_finite, check_derived_count
+from scara.checks import MAX_SAMPLES, as_finite, check_derived_count, float64_vectors4
 from scara.errors import InputError
 
 if TYPE_CHECKING:
@@ -83,7 +83,12 @@ def simulate(
     zero = np.zeros(robot.nq)
 
     def tau(t: float, qk: Array, dqk: Array) -> Array:
-        return zero if torque is None else as_finite("torque", torque(t, qk, dqk), (robot.nq,))
+        if torque is None:
+            return zero
+        value = torque(t, qk, dqk)
+        # a finite float64 (4,) array as it is (the common case, checked cheaply); any
+        # other answer is converted or refused with the facts
+        return value if float64_vectors4(value) else as_finite("torque", value, (robot.nq,))
 
     def accel(t: float, qk: Array, dqk: Array) -> Array:
         return robot.forward_dynamics(qk, dqk, tau(t, qk, dqk))
