@@ -68,8 +68,8 @@ class Robot(RobotDynamics):
 
     **Threads.** A Robot may be shared by threads: every method computes in the calling
     thread's own ``pinocchio.Data`` (created on its first call there), or, where it is
-    one Pinocchio call that returns a new array (the fast paths of the Jacobian, RNEA
-    and CRBA), in a Data that only such calls use, which the GIL serialises (see
+    one Pinocchio call that returns a new array (the fast paths of the Jacobian, RNEA,
+    CRBA and ABA), in a Data that only such calls use, which the GIL serialises (see
     :data:`CALLS_ARE_ATOMIC`); the model is only read, so concurrent calls give the
     results of serial ones. The arrays a method returns are new ones, never views of
     the Data. What is not safe: changing ``robot.model`` (e.g. its gravity) while

@@ -292,8 +292,8 @@ much one run moves).
 in Python by `scara.checks.float64_vectors4`: its type and dtype, then its values
 unpacked into four floats (which checks the shape) and summed, a sum finite only when
 every value is; lists, other dtypes and batches the general one), so one `Robot` can be
-shared by threads: the Jacobian, RNEA and CRBA are one Pinocchio call each, which holds
-the GIL from start to end, and compute in one `Data` kept for such calls; FK
+shared by threads: the Jacobian, RNEA, CRBA and ABA are one Pinocchio call each, which
+holds the GIL from start to end, and compute in one `Data` kept for such calls; FK
 (`framesForwardKinematics`, then the pose read from a live view of `data.oMf`, also the
 raw column's calls) computes in the calling thread's own `Data`, whose lookup costs the
 attribute read above, cheaper than a lock. A (4, 4) matrix given to `pose_from_matrix`

@@ -426,7 +426,7 @@ def test_a_shared_robot_gives_serial_results_in_threads():
 def test_one_data_is_safe_for_single_pinocchio_calls_and_not_for_two():
     """What CALLS_ARE_ATOMIC relies on, and that sharing would show if it failed: threads
     sharing one Data through single calls that return a new array (Jacobian, RNEA,
-    CRBA) get the serial results; through two calls in a row (forwardKinematics, then
+    CRBA, ABA) get the serial results; through two calls in a row (forwardKinematics, then
     updateFramePlacement) they read each other's configurations. The second is shown
     whatever the scheduling: two threads in lockstep, each making its first call before
     either makes its second."""
@@ -446,6 +446,7 @@ def test_one_data_is_safe_for_single_pinocchio_calls_and_not_for_two():
         "jacobian": lambda k: pin.computeFrameJacobian(model, shared, q[k], frame, lwa),
         "rnea": lambda k: pin.rnea(model, shared, q[k], dq[k], ddq[k]),
         "crba": lambda k: pin.crba(model, shared, q[k]),
+        "aba": lambda k: pin.aba(model, shared, q[k], dq[k], ddq[k]),
     }
     serial = {name: [call(k) for k in range(n)] for name, call in single.items()}
     wrong = dict.fromkeys(single, 0)
@@ -511,13 +512,18 @@ def test_without_atomic_calls_every_method_uses_the_per_thread_data(monkeypatch)
     monkeypatch.setattr(scara.model, "_compute_frame_jacobian", watched(pin.computeFrameJacobian))
     monkeypatch.setattr(scara._robot_dynamics, "_crba", watched(pin.crba))
     monkeypatch.setattr(scara._robot_dynamics, "_rnea", watched(pin.rnea))
+    monkeypatch.setattr(scara._robot_dynamics, "_aba", watched(pin.aba))
     q, dq, ddq = np.array([0.3, -0.4, 0.5, 0.2]), np.ones(4), np.arange(4.0)
     for check in (True, False):
         for r, data in ((free, free.data), (robot, robot._single[1])):
             handed.clear()
             np.testing.assert_array_equal(r.jacobian(q, check=check), pin_jacobian(q))
             M, tau = r.mass_matrix(q, check), r.inverse_dynamics(q, dq, ddq, check)
-            assert handed == [data, data, data]  # each one fast-path call, in that Data
+            ddq_aba = r.forward_dynamics(q, dq, tau)
+            assert handed == [data] * 4  # each one fast-path call, in that Data
+            np.testing.assert_array_equal(
+                ddq_aba, pin.aba(free.model, free.model.createData(), q, dq, tau)
+            )
             np.testing.assert_array_equal(M, pin.crba(free.model, free.model.createData(), q))
             np.testing.assert_array_equal(
                 tau, pin.rnea(free.model, free.model.createData(), q, dq, ddq)
