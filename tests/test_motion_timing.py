@@ -64,14 +64,30 @@ def phase_plane_time(params, mass, q_a, q_b, limits, n=20000, drives=False):
     x_max = float(np.min((limits.velocity[moving] / np.abs(dq[moving])) ** 2))
     acc_max = float(np.min(limits.acceleration[moving] / np.abs(dq[moving])))
 
+    # The integration's 80,000 bound evaluations in plain floats (numpy's scalar
+    # indexing would cost most of the test's time). The friction law as docs/drives.md
+    # states it, from the parameter file's numbers: Fc tanh(qd / v_s) + Fv qd.
+    a, b, c, effort, rate = a.tolist(), b.tolist(), c.tolist(), limits.effort.tolist(), dq.tolist()
+    laws = (
+        [
+            (d.friction.coulomb, d.friction.viscous, d.friction.smooth_velocity)
+            for d in params.drives.drives
+        ]
+        if drives
+        else [(0.0, 0.0, 1.0)] * 4
+    )
+
     def bounds(k, x):
         lo, hi = -acc_max, acc_max
-        f = lagrange.friction_torque(dq * math.sqrt(max(x, 0.0)), dyn)
+        sd = math.sqrt(max(x, 0.0))
+        ak, bk, ck = a[k], b[k], c[k]
         for j in range(4):
-            if abs(a[k, j]) < 1e-12:
+            if abs(ak[j]) < 1e-12:
                 continue
-            t1 = (-limits.effort[j] - b[k, j] * x - c[k, j] - f[j]) / a[k, j]
-            t2 = (limits.effort[j] - b[k, j] * x - c[k, j] - f[j]) / a[k, j]
+            fc, fv, vs = laws[j]
+            f = fc * math.tanh(rate[j] * sd / vs) + fv * rate[j] * sd
+            t1 = (-effort[j] - bk[j] * x - ck[j] - f) / ak[j]
+            t2 = (effort[j] - bk[j] * x - ck[j] - f) / ak[j]
             lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
         return lo, hi
 
