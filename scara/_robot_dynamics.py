@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -257,7 +257,7 @@ class RobotDynamics:
                     data or self._local.data,
                     q,
                     dq,
-                    tau if drives is None else tau - drives.friction_torque(dq),
+                    tau if drives is None else cast(np.ndarray, tau) - drives.friction_torque(dq),
                 )
                 a0, a1, a2, a3 = ddq.tolist()
                 if _isfinite(a0 + a1 + a2 + a3):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -88,7 +88,9 @@ def simulate(
         value = torque(t, qk, dqk)
         # a finite float64 (4,) array as it is (the common case, checked cheaply); any
         # other answer is converted or refused with the facts
-        return value if float64_vectors4(value) else as_finite("torque", value, (robot.nq,))
+        if float64_vectors4(value):
+            return cast(Array, value)
+        return as_finite("torque", value, (robot.nq,))
 
     def accel(t: float, qk: Array, dqk: Array) -> Array:
         return robot.forward_dynamics(qk, dqk, tau(t, qk, dqk))
