@@ -125,8 +125,43 @@ class _FuzzCountsOfWorkers:
         BAD.update(output.get("fuzz_bad", {}))
 
 
-def pytest_terminal_summary(terminalreporter):
-    """The fuzz suite's count of generated cases (tests/fuzzing.py), when it ran."""
+def machine_cpu_seconds() -> dict[str, float] | None:
+    """The machine's CPU time since boot, every process [core-s], from Linux's
+    /proc/stat: ``work`` (user, nice, system, interrupts), ``idle`` (idle, I/O wait) and
+    ``steal`` (time a virtual machine's hypervisor gave to others while this machine
+    had work for its cores); None where there is no /proc/stat."""
+    try:
+        with open("/proc/stat", encoding="ascii") as f:
+            fields = f.readline().split()
+        ticks = os.sysconf("SC_CLK_TCK")
+        user, nice, system, idle, iowait, irq, softirq, steal = (
+            int(v) / ticks for v in fields[1:9]
+        )
+    except (OSError, ValueError):
+        return None
+    return {"work": user + nice + system + irq + softirq, "idle": idle + iowait, "steal": steal}
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    session.config.stash[_CPU_AT_START] = machine_cpu_seconds()
+
+
+_CPU_AT_START = pytest.StashKey[dict[str, float] | None]()
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    """The fuzz suite's count of generated cases (tests/fuzzing.py), when it ran; and
+    the machine's CPU time over the session (what pytest's wall time can be read
+    against: on a shared virtual machine the hypervisor may take a large share)."""
+    start, end = config.stash.get(_CPU_AT_START, None), machine_cpu_seconds()
+    if start is not None and end is not None:
+        used = {k: end[k] - start[k] for k in end}
+        terminalreporter.write_line(
+            f"machine CPU over the session (every process, /proc/stat): {used['work']:.0f} "
+            f"core-s of work, {used['idle']:.0f} idle, {used['steal']:.0f} taken by the "
+            "hypervisor (steal)"
+        )
     from fuzzing import BAD, CASES
 
     if CASES:
