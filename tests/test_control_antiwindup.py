@@ -12,6 +12,7 @@ arm does not settle.
 from __future__ import annotations
 
 import dataclasses
+import tomllib
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ from scara.control.passivity import Adaptive
 from scara.control.plant import Plant
 from scara.control.regressor import regressor
 from scara.control.tasks import task
+from scara.params import default_params, default_params_path
 
 #: A state and reference away from every singular configuration [rad x3, m].
 Q = np.array([0.4, 1.1, -0.3, 0.15])
@@ -51,8 +53,23 @@ def rate_by_definition(law):
     return -law.gamma * (y.T @ s), y @ law.a - law.kd * s
 
 
-def test_the_limits_are_the_drives_peaks(params, law):
-    np.testing.assert_array_equal(law.limits, params.drives.torque_limits)
+def test_the_limits_are_the_drives_peaks(law):
+    """The law holds where a drive can give no more: its limits are where the simulated
+    plant clips the torque, and each is the drive's peak worked out here from the
+    packaged file's data-sheet fields (the motor's peak through each stage's ratio and
+    efficiency, a screw's ratio 2 pi / lead, capped at a stage's repeated peak)."""
+    np.testing.assert_array_equal(Plant(default_params()).applied(1e6 * law.limits), law.limits)
+    with default_params_path().open("rb") as f:
+        drives = tomllib.load(f)["drive"]
+    peaks = []
+    for drive in drives:
+        torque = drive["motor"]["peak_torque_Nm"]  # [N m]
+        for stage in drive["stage"]:
+            ratio = 2 * np.pi / (stage["lead_mm"] * 1e-3) if "lead_mm" in stage else stage["ratio"]
+            torque *= ratio * stage["efficiency"]  # [N m, or N past a screw]
+            torque = min(torque, stage.get("repeated_peak_Nm", np.inf))
+        peaks.append(torque)
+    np.testing.assert_allclose(law.limits, peaks, rtol=1e-12)
 
 
 def test_within_the_limits_the_rate_is_slotine_and_lis(law):
