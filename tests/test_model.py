@@ -151,60 +151,50 @@ def test_the_fast_path_refuses_a_non_finite_value_in_any_joint(robot):
                     pytest.fail(f"{name} took {q}")
 
 
+def _raw_rnea(robot, q, dq, ddq):
+    return pin.rnea(robot.model, robot.model.createData(), q, dq, ddq)
+
+
+def _raw_aba(robot, q, dq, tau):
+    friction = 0.0 if robot.drives is None else robot.drives.friction_torque(dq)
+    return pin.aba(robot.model, robot.model.createData(), q, dq, tau - friction)
+
+
+#: Each fast path that checks only its result: (argument names, the third argument's
+#: range [rad/s^2 or N m], the raw Pinocchio computation, the Robot method).
+RESULT_CHECKED = {
+    "rnea": (("q", "dq", "ddq"), 2.0, _raw_rnea, lambda robot: robot.inverse_dynamics),
+    "aba": (("q", "dq", "tau"), 60.0, _raw_aba, lambda robot: robot.forward_dynamics),
+}
+
+
 @pytest.mark.parametrize("drives", [False, True])
-def test_a_non_finite_input_of_rnea_makes_every_torque_non_finite(drives):
-    """What the RNEA fast path's single check of tau rests on
-    (scara.checks.float64_arrays4): Pinocchio's RNEA, with and without the drives'
-    armature and friction, turns a NaN or an infinity in any entry of q, dq or ddq into
-    a torque that is not finite, at random states; and the checked call then raises
-    InputError naming that argument."""
+@pytest.mark.parametrize("algorithm", sorted(RESULT_CHECKED))
+def test_a_non_finite_input_makes_the_result_non_finite(algorithm, drives):
+    """What the RNEA and ABA fast paths' single check of their result rests on
+    (scara.checks.float64_arrays4): Pinocchio's RNEA, and its ABA of tau minus the
+    drives' friction, with and without the drives' armature and friction, turn a NaN or
+    an infinity in any entry of any input into a result that is not all finite, at
+    random states; the checked call then raises InputError naming that argument. At the
+    finite states the fast path gives the general (batch) path's answer, bit for bit."""
+    names, span, raw, method = RESULT_CHECKED[algorithm]
     robot = Robot(drives=drives)
+    call = method(robot)
     rng = np.random.default_rng(11)
     for _ in range(10):
-        state = [rng.uniform(-2.0, 2.0, 4) for _ in range(3)]
+        state = [rng.uniform(-2.0, 2.0, 4), rng.uniform(-2.0, 2.0, 4), rng.uniform(-span, span, 4)]
         state[0][3] = rng.uniform(0.11, 0.29)  # [m] joint 4 within its stroke
-        for arg, name in enumerate(("q", "dq", "ddq")):
+        np.testing.assert_array_equal(call(*state), call(*(a[None] for a in state))[0])
+        for arg, name in enumerate(names):
             for k in range(4):
                 for bad in (np.nan, np.inf, -np.inf):
                     s = [a.copy() for a in state]
                     s[arg][k] = bad
                     with np.errstate(all="ignore"):
-                        raw = pin.rnea(robot.model, robot.model.createData(), *s)
-                    assert not np.isfinite(raw).all(), (name, k, bad)
+                        result = raw(robot, *s)
+                    assert not np.isfinite(result).all(), (name, k, bad)
                     with pytest.raises(InputError, match=rf"^{name}: must be finite") as info:
-                        robot.inverse_dynamics(*s)
-                    assert info.value.name == name
-
-
-@pytest.mark.parametrize("drives", [False, True])
-def test_a_non_finite_input_of_aba_makes_some_acceleration_non_finite(drives):
-    """What the ABA fast path's single check of ddq rests on: Pinocchio's ABA (of tau
-    minus the drives' friction, with their armature) turns a NaN or an infinity in any
-    entry of q, dq or tau into accelerations that are not all finite, at random states;
-    the checked call then raises InputError naming that argument. And the fast path's
-    answer is the general path's, bit for bit, at the finite states."""
-    robot = Robot(drives=drives)
-    rng = np.random.default_rng(12)
-    for _ in range(10):
-        state = [rng.uniform(-2.0, 2.0, 4), rng.uniform(-2.0, 2.0, 4), rng.uniform(-60, 60, 4)]
-        state[0][3] = rng.uniform(0.11, 0.29)  # [m] joint 4 within its stroke
-        general = robot.forward_dynamics(*(a[None] for a in state))[0]
-        np.testing.assert_array_equal(robot.forward_dynamics(*state), general)
-        for arg, name in enumerate(("q", "dq", "tau")):
-            for k in range(4):
-                for bad in (np.nan, np.inf, -np.inf):
-                    s = [a.copy() for a in state]
-                    s[arg][k] = bad
-                    with np.errstate(all="ignore"):
-                        friction = (
-                            0.0 if robot.drives is None else robot.drives.friction_torque(s[1])
-                        )
-                        raw = pin.aba(
-                            robot.model, robot.model.createData(), s[0], s[1], s[2] - friction
-                        )
-                    assert not np.isfinite(raw).all(), (name, k, bad)
-                    with pytest.raises(InputError, match=rf"^{name}: must be finite") as info:
-                        robot.forward_dynamics(*s)
+                        call(*s)
                     assert info.value.name == name
 
 
