@@ -142,12 +142,13 @@ def machine_cpu_seconds() -> dict[str, float] | None:
     return {"work": user + nice + system + irq + softirq, "idle": idle + iowait, "steal": steal}
 
 
+#: The machine's CPU times when the session started (on the controller of a parallel run).
+_CPU_AT_START = pytest.StashKey[dict[str, float] | None]()
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_sessionstart(session):
     session.config.stash[_CPU_AT_START] = machine_cpu_seconds()
-
-
-_CPU_AT_START = pytest.StashKey[dict[str, float] | None]()
 
 
 def pytest_terminal_summary(terminalreporter, config):
