@@ -12,10 +12,10 @@ arm does not settle.
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 
 import numpy as np
 import pytest
+from test_motion_limits import DERIVED_RTOL, DRIVE_EFFORT
 
 from scara.control.base import ControlModel
 from scara.control.benchmark import BANDWIDTH, SETTLE, metrics
@@ -24,7 +24,6 @@ from scara.control.passivity import Adaptive
 from scara.control.plant import Plant
 from scara.control.regressor import regressor
 from scara.control.tasks import task
-from scara.params import default_params, default_params_path
 
 #: A state and reference away from every singular configuration [rad x3, m].
 Q = np.array([0.4, 1.1, -0.3, 0.15])
@@ -53,23 +52,12 @@ def rate_by_definition(law):
     return -law.gamma * (y.T @ s), y @ law.a - law.kd * s
 
 
-def test_the_limits_are_the_drives_peaks(law):
+def test_the_limits_are_the_drives_peaks(params, law):
     """The law holds where a drive can give no more: its limits are where the simulated
-    plant clips the torque, and each is the drive's peak worked out here from the
-    packaged file's data-sheet fields (the motor's peak through each stage's ratio and
-    efficiency, a screw's ratio 2 pi / lead, capped at a stage's repeated peak)."""
-    np.testing.assert_array_equal(Plant(default_params()).applied(1e6 * law.limits), law.limits)
-    with default_params_path().open("rb") as f:
-        drives = tomllib.load(f)["drive"]
-    peaks = []
-    for drive in drives:
-        torque = drive["motor"]["peak_torque_Nm"]  # [N m]
-        for stage in drive["stage"]:
-            ratio = 2 * np.pi / (stage["lead_mm"] * 1e-3) if "lead_mm" in stage else stage["ratio"]
-            torque *= ratio * stage["efficiency"]  # [N m, or N past a screw]
-            torque = min(torque, stage.get("repeated_peak_Nm", np.inf))
-        peaks.append(torque)
-    np.testing.assert_allclose(law.limits, peaks, rtol=1e-12)
+    plant clips the torque, and the drives' peaks worked out by hand from the data
+    sheets' numbers (tests/test_motion_limits.py's DRIVE_EFFORT)."""
+    np.testing.assert_array_equal(Plant(params).applied(1e6 * law.limits), law.limits)
+    np.testing.assert_allclose(law.limits, DRIVE_EFFORT, rtol=DERIVED_RTOL)
 
 
 def test_within_the_limits_the_rate_is_slotine_and_lis(law):

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from test_motion_limits import DRIVE_EFFORT
 
 from scara.cli import main
 from scara.dynamics import lagrange
@@ -48,7 +49,7 @@ RATIOS = np.array([100.0, 100.0, 50.0, LEAD_RATIO])
 ROTOR = RATIOS**2 * np.array(
     [1.59e-4 + 1.69e-4, 0.486e-4 + 0.413e-4, 0.0659e-4 + 0.033e-4, 0.333e-4 + 7.14e-6 + 8.32e-5]
 )
-DRIVE = np.array([333.0, 157.0, 18.0, 2.23 * LEAD_RATIO * 0.98 * 0.90])
+DRIVE = np.array(DRIVE_EFFORT)  # the drives' peak joint torques [N m, N]
 #: One count of a 24-bit encoder a motor turn, at the joint side [rad, m].
 RESOLUTION = 2.0 * math.pi / (2**24 * RATIOS)
 #: The drives' numbers against the transcription (float rounding of the products).
