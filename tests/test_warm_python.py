@@ -103,6 +103,7 @@ def test_what_a_fork_cannot_be_runs_in_a_real_process():
     fresh ``python``, with the forked run's result shape (stderr "" when combined)."""
     assert not warm.serves(["-m", "json.tool"], dict(os.environ))
     assert not warm.serves(["scripts/bench_files.py", "--rows", "1"], dict(os.environ))
+    assert warm.run([], input="print(6 * 7)").stdout == "42\n"  # bare python: stdin
     for combined in (False, True):
         done = warm.run(["-m", "json.tool"], input='{"a": 1}', combined=combined)
         assert (done.returncode, done.stdout, done.stderr) == (0, '{\n    "a": 1\n}\n', "")

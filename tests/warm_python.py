@@ -212,8 +212,10 @@ class WarmPython:
     def serves(self, argv: list[str], env: dict[str, str]) -> bool:
         """Whether ``python ARGV`` with this environment may run forked: a script (not one
         of :data:`OWN_PROCESS`) or ``-c`` code, and the server's start-up settings."""
-        if argv[0] != "-c" and (not argv[0].endswith(".py") or Path(argv[0]).name in OWN_PROCESS):
-            return False
+        if not argv or (
+            argv[0] != "-c" and (not argv[0].endswith(".py") or Path(argv[0]).name in OWN_PROCESS)
+        ):
+            return False  # (bare ``python`` reads its program from stdin: a real one too)
         with self._lock:
             self._started()
 
